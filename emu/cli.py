@@ -1,0 +1,75 @@
+"""The ``mm5`` command line.
+
+Subcommands are discovered from ``emu.commands``: each module there that
+defines ``NAME``, ``HELP``, ``add_arguments`` and ``run`` is one subcommand.
+A :class:`emu.errors.UserError` raised anywhere below becomes one line on
+stderr and exit status 2 -- never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import pkgutil
+import sys
+
+from emu import __version__
+from emu.errors import UserError
+
+import emu.commands as _commands
+
+
+def _command_modules():
+    for info in sorted(pkgutil.iter_modules(_commands.__path__), key=lambda m: m.name):
+        if info.name.startswith("_"):
+            continue
+        module = importlib.import_module(f"{_commands.__name__}.{info.name}")
+        if all(hasattr(module, attr) for attr in ("NAME", "HELP", "add_arguments", "run")):
+            yield module
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="mm5",
+        description=(
+            "MiniMover-5 on an emulated TRS-80 Model I: a T-state exact Z-80, "
+            "the Model I machine, the arm's interface card, and tools to run "
+            "and measure the 1980 Table 17 stepper driver."
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("--version", action="version", version=f"mm5 {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for module in _command_modules():
+        first_line = module.HELP.strip().splitlines()[0]
+        p = sub.add_parser(
+            module.NAME,
+            help=first_line,
+            description=module.HELP.strip(),
+            formatter_class=argparse.RawDescriptionHelpFormatter,
+        )
+        module.add_arguments(p)
+        p.set_defaults(_run=module.run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "_run", None):
+        parser.print_help()
+        return 0
+    try:
+        return int(args._run(args) or 0)
+    except UserError as exc:
+        print(f"mm5 {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"mm5 {args.command}: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

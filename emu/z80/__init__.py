@@ -1,0 +1,1 @@
+"""The CPU core: a Z-80 that knows nothing of the machine around it."""
