@@ -1,0 +1,316 @@
+"""Runner for the SingleStepTests Z-80 format (per-opcode state tests).
+
+Each file (``.json`` or ``.json.gz``) is a list of tests; each test gives an
+``initial`` machine state (registers plus the RAM bytes it uses), the
+``final`` state after exactly one instruction, the I/O traffic in ``ports``
+(``[port, value, "r"|"w"]``) and ``cycles``: one entry per T-state, so the
+instruction takes ``len(cycles)`` T-states and an I/O access happens at the
+index of the cycle whose pins contain ``'i'`` (UPSTREAM_README.md in the
+conformance folder).
+
+For every test the runner builds a fresh test bus (64K prefilled with a
+sentinel pattern, the test's RAM poked in) and a fresh CPU, steps one
+instruction with ``cpu.step()`` and compares every register field of
+``final`` (all eight flag bits, WZ, Q, P, EI, IFF1/2, IM, R, I), every
+listed RAM byte, that no other byte was written, the port traffic (port,
+value, direction), the T-state count and the T-state offset of each I/O
+access.  The result is a :class:`TestResult` listing ``(field, expected,
+got)`` for every difference.
+
+Any core that follows the bus/CPU contract (emu/z80/bus.py, emu/z80/cpu.py)
+can be checked: pass ``cpu_class``.
+"""
+
+from __future__ import annotations
+
+import gzip
+import json
+import zlib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterable, Iterator
+
+from emu.errors import UserError
+from emu.z80.bus import Bus
+
+# The register fields of a SingleStepTests state (UPSTREAM_README.md), in
+# the order they are reported.  'ram' is separate: it lives in bus.memory.
+REGISTER_FIELDS = (
+    "pc", "sp", "a", "f", "b", "c", "d", "e", "h", "l",
+    "ix", "iy", "af_", "bc_", "de_", "hl_",
+    "i", "r", "wz", "im", "iff1", "iff2", "ei", "p", "q",
+)
+
+SUFFIXES = (".json", ".json.gz")
+
+MEMORY_SIZE = 0x10000
+
+
+def _sentinel_pattern() -> bytes:
+    # Memory the test does not list holds this pattern, not zeros, so an
+    # instruction that reads or writes a wrong address sees (or leaves)
+    # something a correct run would not.  Address-dependent so that a
+    # read from a neighbouring wrong address differs too.
+    return bytes(((addr * 0x9D) ^ (addr >> 8) ^ 0xA5) & 0xFF for addr in range(MEMORY_SIZE))
+
+
+SENTINEL = _sentinel_pattern()
+
+
+class SingleStepBus(Bus):
+    """A bus for one test: flat RAM, scripted port reads, recorded traffic.
+
+    ``io_read`` answers from the test's ``"r"`` port entries in order (0xFF
+    once they run out -- the traffic comparison then reports the extra
+    read); every access is recorded in ``io_log`` as ``(port, value,
+    direction, tstate)``.
+    """
+
+    def __init__(self, read_values: Iterable[int] = ()):
+        self.memory = bytearray(SENTINEL)
+        self.write_floor = 0          # every write goes straight to memory
+        self.read_hook_lo = 0         # no hooked read range
+        self.read_hook_hi = 0
+        self._read_values = list(read_values)
+        self._next_read = 0
+        self.io_log: list[tuple[int, int, str, int]] = []
+
+    def read(self, addr: int) -> int:
+        return self.memory[addr & 0xFFFF]
+
+    def write(self, addr: int, value: int) -> None:
+        self.memory[addr & 0xFFFF] = value & 0xFF
+
+    def io_read(self, port: int, tstate: int) -> int:
+        if self._next_read < len(self._read_values):
+            value = self._read_values[self._next_read]
+        else:
+            value = 0xFF
+        self._next_read += 1
+        self.io_log.append((port, value, "r", tstate))
+        return value
+
+    def io_write(self, port: int, value: int, tstate: int) -> None:
+        self.io_log.append((port, value, "w", tstate))
+
+
+@dataclass
+class TestResult:
+    """The outcome of one test: its name and every difference found."""
+
+    name: str
+    file: str = ""
+    differences: list[tuple[str, Any, Any]] = field(default_factory=list)
+
+    __test__ = False  # not a pytest test class
+
+    @property
+    def passed(self) -> bool:
+        return not self.differences
+
+
+def format_value(value: Any) -> str:
+    """Hex for numbers, recursively for port tuples; 'none' for absent."""
+    if value is None:
+        return "none"
+    if isinstance(value, bool):
+        return str(int(value))
+    if isinstance(value, int):
+        return f"0x{value:02x}" if value >= 0 else str(value)
+    if isinstance(value, tuple):
+        return "(" + ", ".join(format_value(v) for v in value) + ")"
+    return str(value)
+
+
+def format_difference(difference: tuple[str, Any, Any]) -> str:
+    name, expected, got = difference
+    return f"{name}: expected {format_value(expected)}, got {format_value(got)}"
+
+
+# ---------------------------------------------------------------- loading
+
+def find_test_files(paths: Iterable[str | Path]) -> list[Path]:
+    """The test files named by ``paths``: a folder means every .json/.json.gz in it, sorted."""
+    files: list[Path] = []
+    for raw in paths:
+        path = Path(raw)
+        if path.is_dir():
+            found = sorted(p for p in path.iterdir() if p.is_file() and p.name.endswith(SUFFIXES))
+            if not found:
+                raise UserError(f"{path}: folder holds no .json or .json.gz test files")
+            files.extend(found)
+        elif path.is_file():
+            files.append(path)
+        elif path.exists():
+            raise UserError(f"{path}: not a file or folder")
+        else:
+            raise UserError(f"{path}: no such file or folder")
+    return files
+
+
+def _is_int(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _check_ram(where: str, ram: Any) -> None:
+    if not isinstance(ram, list):
+        raise ValueError(f"{where}: 'ram' is not a list")
+    for entry in ram:
+        if (not isinstance(entry, list) or len(entry) != 2 or not _is_int(entry[0])
+                or not _is_int(entry[1]) or not 0 <= entry[0] <= 0xFFFF or not 0 <= entry[1] <= 0xFF):
+            raise ValueError(f"{where}: ram entry {entry!r} is not [address 0-65535, byte 0-255]")
+
+
+def _check_state(where: str, state: Any) -> None:
+    if not isinstance(state, dict):
+        raise ValueError(f"{where} is not an object")
+    missing = [name for name in REGISTER_FIELDS if name not in state]
+    if missing:
+        raise ValueError(f"{where} lacks field(s) {', '.join(missing)}")
+    for name in REGISTER_FIELDS:
+        if not _is_int(state[name]):
+            raise ValueError(f"{where}: field '{name}' is not an integer")
+    if "ram" not in state:
+        raise ValueError(f"{where} lacks field 'ram'")
+    _check_ram(where, state["ram"])
+
+
+def _check_test(index: int, test: Any) -> None:
+    if not isinstance(test, dict):
+        raise ValueError(f"test #{index} is not an object")
+    name = test.get("name")
+    if not isinstance(name, str):
+        raise ValueError(f"test #{index} has no string 'name'")
+    label = f"test #{index} ({name})"
+    for key in ("initial", "final"):
+        if key not in test:
+            raise ValueError(f"{label} lacks '{key}'")
+        _check_state(f"{label} '{key}'", test[key])
+    cycles = test.get("cycles")
+    if not isinstance(cycles, list) or not cycles:
+        raise ValueError(f"{label} lacks a non-empty 'cycles' list")
+    for cycle in cycles:
+        if not isinstance(cycle, list) or len(cycle) != 3 or not isinstance(cycle[2], str):
+            raise ValueError(f"{label}: cycle {cycle!r} is not [address, data, pins]")
+    ports = test.get("ports", [])
+    if not isinstance(ports, list):
+        raise ValueError(f"{label}: 'ports' is not a list")
+    for entry in ports:
+        if (not isinstance(entry, list) or len(entry) != 3 or not _is_int(entry[0])
+                or not _is_int(entry[1]) or entry[2] not in ("r", "w")):
+            raise ValueError(f"{label}: port entry {entry!r} is not [port, value, 'r'|'w']")
+
+
+def load_tests(path: str | Path) -> list[dict]:
+    """The validated list of tests in one file; UserError (one line) if malformed."""
+    path = Path(path)
+    try:
+        if path.name.endswith(".gz"):
+            with gzip.open(path, "rb") as fh:
+                raw = fh.read()
+        else:
+            raw = path.read_bytes()
+    except FileNotFoundError:
+        raise UserError(f"{path}: no such file") from None
+    except (OSError, EOFError, zlib.error) as exc:
+        raise UserError(f"{path}: cannot read: {exc}") from None
+    try:
+        tests = json.loads(raw)
+    except (UnicodeDecodeError, ValueError) as exc:
+        raise UserError(f"{path}: not JSON: {exc}") from None
+    if not isinstance(tests, list):
+        raise UserError(f"{path}: not a list of tests (top level is {type(tests).__name__})")
+    try:
+        for index, test in enumerate(tests):
+            _check_test(index, test)
+    except ValueError as exc:
+        raise UserError(f"{path}: {exc}") from None
+    return tests
+
+
+# ---------------------------------------------------------------- running
+
+def _default_cpu_class():
+    from emu.z80.cpu import Z80
+    return Z80
+
+
+def run_test(test: dict, cpu_class=None, file: str = "") -> TestResult:
+    """Run one (validated) test on a fresh bus and CPU; return its differences."""
+    if cpu_class is None:
+        cpu_class = _default_cpu_class()
+    initial = test["initial"]
+    final = test["final"]
+    ports = test.get("ports", ())
+    bus = SingleStepBus(value for _port, value, direction in ports if direction == "r")
+    memory = bus.memory
+    for addr, value in initial["ram"]:
+        memory[addr] = value
+    before = bytes(memory)
+
+    cpu = cpu_class(bus)
+    state = {name: initial[name] for name in REGISTER_FIELDS}
+    state["halted"] = False
+    state["tstates"] = 0  # so the bus's absolute tstate is the offset in the instruction
+    try:
+        cpu.set_state(state)
+    except ValueError as exc:
+        raise UserError(f"{file or 'test'}: test {test['name']!r}: initial state rejected: {exc}") from None
+
+    result = TestResult(test["name"], file)
+    diffs = result.differences
+    taken = cpu.step()
+
+    got = cpu.get_state()
+    for name in REGISTER_FIELDS:
+        if name in final and got.get(name) != final[name]:
+            diffs.append((name, final[name], got.get(name)))
+
+    # RAM: every listed byte, then any byte changed that the test does not
+    # list (a write to a wrong address).
+    expected_memory = bytearray(before)
+    for addr, value in final["ram"]:
+        expected_memory[addr] = value
+        if memory[addr] != value:
+            diffs.append((f"ram[0x{addr:04x}]", value, memory[addr]))
+    if memory != expected_memory:
+        listed = {addr for addr, _value in final["ram"]}
+        for addr in range(MEMORY_SIZE):
+            if addr not in listed and memory[addr] != expected_memory[addr]:
+                diffs.append((f"ram[0x{addr:04x}] (unlisted)", expected_memory[addr], memory[addr]))
+
+    # T-states: the count is len(cycles) (UPSTREAM_README.md).
+    cycles = test["cycles"]
+    if taken != len(cycles):
+        diffs.append(("tstates", len(cycles), taken))
+    if got.get("tstates", taken) != taken:
+        diffs.append(("tstates counter", taken, got.get("tstates")))
+
+    # Port traffic in order; each access's T-state offset is the index of
+    # the cycle whose pins contain 'i'.
+    io_offsets = [index for index, cycle in enumerate(cycles) if "i" in cycle[2]]
+    expected_io = [tuple(entry) for entry in ports]
+    got_io = bus.io_log
+    for k in range(max(len(expected_io), len(got_io))):
+        want = expected_io[k] if k < len(expected_io) else None
+        have = got_io[k][:3] if k < len(got_io) else None
+        if want != have:
+            diffs.append((f"port[{k}]", want, have))
+        elif k < len(io_offsets) and got_io[k][3] != io_offsets[k]:
+            diffs.append((f"port[{k}] tstate", io_offsets[k], got_io[k][3]))
+    return result
+
+
+def run_file(path: str | Path, cpu_class=None) -> list[TestResult]:
+    """Load one file and run every test in it."""
+    tests = load_tests(path)  # a malformed file is reported before anything runs
+    if cpu_class is None:
+        cpu_class = _default_cpu_class()
+    name = str(path)
+    return [run_test(test, cpu_class, name) for test in tests]
+
+
+def run_paths(paths: Iterable[str | Path], cpu_class=None) -> Iterator[TestResult]:
+    """Every result for the files/folders in ``paths``, file by file (files load lazily)."""
+    for path in find_test_files(paths):
+        yield from run_file(path, cpu_class)
