@@ -1,0 +1,268 @@
+"""A minimal CP/M harness: enough of CP/M 2.2 to run ZEXDOC, ZEXALL and prelim.
+
+The program (a .COM file) is loaded at 0100h in a flat 64K RAM and started
+at 0100h, as the CCP does.  Only the two BDOS console calls those programs
+use are provided (conformance/README.md): C=2 prints the character in E, C=9
+prints the ``$``-terminated string at DE.  C=0 (system reset) and a jump to
+0000h (warm boot) end the run.
+
+Low memory is laid out like a real CP/M system so that programs find what
+they expect, and the traps cost nothing in the CPU loop:
+
+* 0005h holds ``JP BDOS_ENTRY``, so the word at 0006h is the top of the
+  TPA (ZEXDOC sets its stack from it: ``ld hl,(6) / ld sp,hl``);
+* BDOS_ENTRY holds ``HALT`` followed by ``RET``: the CPU runs until a HALT,
+  the harness sees PC just past the BDOS HALT, does the print, clears the
+  halt and lets the CPU execute the ``RET`` itself;
+* 0000h holds ``HALT``: reaching it is the warm boot that ends the run;
+* the stack starts just below BDOS_ENTRY with 0000h pushed on it, so a
+  program that ends with ``RET`` (as CCP-launched programs may) warm boots.
+
+So every T-state counted is a real instruction the CPU executed (the
+``CALL 5``, the ``JP``, the HALT and the ``RET``); the BDOS body itself is
+free.  Every run has a T-state budget and raises BudgetExceeded when it is
+spent.
+
+ZEXDOC/ZEXALL keep a table of test pointers (``tests:`` in zexdoc.z80, ended
+by a 0 word); :func:`zex_tests` reads it and :meth:`CpmHarness.select_zex_tests`
+rewrites it in memory so that only the chosen tests run.
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterable, Sequence, TextIO
+
+from emu.errors import BudgetExceeded, UserError
+
+TPA_START = 0x0100          # CP/M programs load and start here
+BDOS_CALL = 0x0005          # programs CALL 5 for BDOS services
+WARM_BOOT = 0x0000          # jumping here ends the program
+BDOS_ENTRY = 0xFE00         # where JP at 0005h leads: HALT (trap), then RET
+TPA_END = BDOS_ENTRY        # programs may use memory up to here
+STACK_TOP = BDOS_ENTRY      # initial SP, below the BDOS stub (0000h is pushed on it)
+MAX_PROGRAM_SIZE = TPA_END - TPA_START - 0x100  # leave room for the stack
+
+OPCODE_HALT = 0x76
+OPCODE_RET = 0xC9
+OPCODE_JP = 0xC3
+
+BDOS_SYSTEM_RESET = 0
+BDOS_CONSOLE_OUTPUT = 2
+BDOS_PRINT_STRING = 9
+
+DEFAULT_MAX_TSTATES = 200_000_000_000  # ZEXALL/ZEXDOC need about 4.7e10 each
+
+
+@dataclass
+class CpmResult:
+    """How a run ended: 'warm boot' (0000h or BDOS 0), 'halt' (a HALT elsewhere) or 'budget'."""
+
+    stop: str
+    tstates: int
+    pc: int
+
+
+def load_com(path: str | Path) -> bytes:
+    """The bytes of a .COM file; UserError (one line) if it is missing, unreadable or too big."""
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise UserError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise UserError(f"{path}: is a folder, not a .COM file") from None
+    except OSError as exc:
+        raise UserError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    if not data:
+        raise UserError(f"{path}: empty file")
+    if len(data) > MAX_PROGRAM_SIZE:
+        raise UserError(f"{path}: {len(data)} bytes is too big for the TPA "
+                        f"(at most {MAX_PROGRAM_SIZE} bytes from 0100h)")
+    return data
+
+
+def _default_cpu_class():
+    from emu.z80.cpu import Z80
+    return Z80
+
+
+class CpmHarness:
+    """One CP/M program on a FlatBus and a CPU; :meth:`run` runs it to its end."""
+
+    def __init__(self, program: bytes, out: TextIO | None = None, cpu_class=None):
+        from emu.z80.bus import FlatBus
+
+        if not 0 < len(program) <= MAX_PROGRAM_SIZE:
+            raise UserError(f"program of {len(program)} bytes does not fit the TPA "
+                            f"(1..{MAX_PROGRAM_SIZE} bytes from 0100h)")
+        if cpu_class is None:
+            cpu_class = _default_cpu_class()
+        self.out = out if out is not None else sys.stdout
+        self.bus = FlatBus()
+        memory = self.bus.memory
+        memory[TPA_START:TPA_START + len(program)] = program
+        memory[WARM_BOOT] = OPCODE_HALT
+        memory[BDOS_CALL] = OPCODE_JP
+        memory[BDOS_CALL + 1] = BDOS_ENTRY & 0xFF
+        memory[BDOS_CALL + 2] = BDOS_ENTRY >> 8
+        memory[BDOS_ENTRY] = OPCODE_HALT
+        memory[BDOS_ENTRY + 1] = OPCODE_RET
+        sp = STACK_TOP - 2  # 0000h on the stack: a final RET warm boots
+        memory[sp] = WARM_BOOT & 0xFF
+        memory[sp + 1] = WARM_BOOT >> 8
+        self.cpu = cpu_class(self.bus)
+        self.cpu.set_state({"pc": TPA_START, "sp": sp})
+        self.output_chars = 0
+
+    # ------------------------------------------------------------ ZEX tests
+
+    def zex_tests(self) -> list[str]:
+        """The names in the ZEXDOC/ZEXALL test table as it now stands in memory."""
+        return [name for _pointer, name in _zex_table(self.bus.memory)[1]]
+
+    def select_zex_tests(self, selection: Sequence[int | str]) -> list[str]:
+        """Run only the chosen ZEXDOC/ZEXALL tests, in the order given.
+
+        ``selection`` holds table indices (0-based) or test names as the
+        program prints them (trailing dots dropped).  Rewrites the test
+        table in memory; returns the chosen names.
+        """
+        table, entries = _zex_table(self.bus.memory)
+        by_name = {name: (index, pointer) for index, (pointer, name) in enumerate(entries)}
+        chosen: list[tuple[int, str]] = []
+        for item in selection:
+            if isinstance(item, int):
+                if not 0 <= item < len(entries):
+                    raise UserError(f"ZEX test index {item} out of range 0..{len(entries) - 1}")
+                pointer, name = entries[item]
+            else:
+                if item not in by_name:
+                    raise UserError(f"no ZEX test named {item!r} (see zex_tests())")
+                pointer, name = entries[by_name[item][0]]
+            chosen.append((pointer, name))
+        if not chosen:
+            raise UserError("empty ZEX test selection")
+        if len(chosen) > len(entries):
+            raise UserError(f"{len(chosen)} ZEX tests selected; the table holds {len(entries)}")
+        memory = self.bus.memory
+        for slot, (pointer, _name) in enumerate(chosen):
+            memory[table + 2 * slot] = pointer & 0xFF
+            memory[table + 2 * slot + 1] = pointer >> 8
+        end = table + 2 * len(chosen)
+        memory[end] = memory[end + 1] = 0  # the 0 word that ends the table
+        return [name for _pointer, name in chosen]
+
+    # ------------------------------------------------------------ running
+
+    def _bdos(self) -> bool:
+        """Perform the BDOS call in C; True if it ends the program."""
+        state = self.cpu.get_state()
+        function = state["c"]
+        memory = self.bus.memory
+        if function == BDOS_CONSOLE_OUTPUT:
+            self._emit(chr(state["e"]))
+        elif function == BDOS_PRINT_STRING:
+            start = (state["d"] << 8) | state["e"]
+            doubled = memory + memory  # a string may wrap past FFFFh
+            end = doubled.find(b"$", start, start + len(memory))
+            if end < 0:
+                raise UserError(f"BDOS 9 (print string) at DE={start:04X}h: no '$' terminator "
+                                f"anywhere in memory")
+            self._emit(doubled[start:end].decode("latin-1"))
+        elif function == BDOS_SYSTEM_RESET:
+            return True
+        else:
+            sp = state["sp"]
+            caller = ((memory[(sp + 1) & 0xFFFF] << 8) | memory[sp]) - 3
+            raise UserError(f"unsupported BDOS function C={function} (called from about "
+                            f"{caller & 0xFFFF:04X}h); only 0, 2 and 9 are provided")
+        return False
+
+    def _emit(self, text: str) -> None:
+        self.out.write(text)
+        self.output_chars += len(text)
+        if "\n" in text or "\r" in text:
+            flush = getattr(self.out, "flush", None)
+            if flush is not None:
+                flush()
+
+    def run(self, max_tstates: int = DEFAULT_MAX_TSTATES, *, budget_is_error: bool = True) -> CpmResult:
+        """Run until warm boot, a stray HALT, or ``max_tstates`` more T-states.
+
+        A spent budget raises BudgetExceeded, or with ``budget_is_error=False``
+        returns a result with stop 'budget' (for benchmarks that run a prefix).
+        """
+        if max_tstates <= 0:
+            raise UserError(f"--max-tstates must be positive, not {max_tstates}")
+        cpu = self.cpu
+        start = cpu.tstates
+        limit = start + max_tstates
+        while True:
+            reason = cpu.run(limit)
+            pc = cpu.get_state()["pc"]
+            if reason != "halt":
+                if budget_is_error:
+                    raise BudgetExceeded(
+                        f"T-state budget of {max_tstates} spent at PC={pc:04X}h before the "
+                        f"program returned to CP/M (raise --max-tstates)")
+                return CpmResult("budget", cpu.tstates - start, pc)
+            # After a HALT, PC is the address following it (SingleStepTests
+            # 76.json); the traps are identified by the HALT's own address.
+            halt_at = (pc - 1) & 0xFFFF
+            if halt_at == WARM_BOOT:
+                return CpmResult("warm boot", cpu.tstates - start, WARM_BOOT)
+            if halt_at == BDOS_ENTRY:
+                if self._bdos():
+                    return CpmResult("warm boot", cpu.tstates - start, pc)
+                # resume at the RET after the HALT
+                cpu.set_state({"halted": False, "pc": BDOS_ENTRY + 1})
+                continue
+            return CpmResult("halt", cpu.tstates - start, halt_at)
+
+
+def _zex_table(memory: bytearray) -> tuple[int, list[tuple[int, str]]]:
+    """Address of the ZEX test table and its (pointer, name) entries.
+
+    zexdoc.z80's main loop is ``ld hl,tests / loop: ld a,(hl) / inc hl /
+    or (hl) / jp z,done``: the table address is the operand of that LD.
+    Each test block is a flag-mask byte, three 20-byte tstr vectors, a
+    4-byte CRC and then its '$'-terminated name, dot-padded (tmsg).
+    """
+    loop = memory.find(bytes((0x7E, 0x23, 0xB6, 0xCA)), TPA_START, TPA_START + 0x100)
+    if loop < 3 or memory[loop - 3] != 0x21:
+        raise UserError("not a ZEXDOC/ZEXALL program: its test table loop was not found")
+    table = memory[loop - 2] | (memory[loop - 1] << 8)
+    entries: list[tuple[int, str]] = []
+    addr = table
+    while True:
+        pointer = memory[addr] | (memory[addr + 1] << 8)
+        if pointer == 0:
+            break
+        name_at = pointer + 1 + 3 * 20 + 4
+        end = memory.find(b"$", name_at, name_at + 40)
+        if end < 0:
+            raise UserError(f"ZEX test table entry at {addr:04X}h has no name")
+        entries.append((pointer, memory[name_at:end].decode("latin-1").rstrip(".")))
+        addr += 2
+        if addr > TPA_END:
+            raise UserError("ZEX test table has no end marker")
+    return table, entries
+
+
+def zex_tests(program: bytes) -> list[str]:
+    """The names of the tests in a ZEXDOC/ZEXALL program, in table order."""
+    memory = bytearray(0x10000)
+    memory[TPA_START:TPA_START + len(program)] = program
+    return [name for _pointer, name in _zex_table(memory)[1]]
+
+
+def run_com(program: bytes, out: TextIO | None = None, max_tstates: int = DEFAULT_MAX_TSTATES,
+            zex_selection: Iterable[int | str] | None = None, cpu_class=None) -> CpmResult:
+    """Load and run a CP/M program; the convenience form of :class:`CpmHarness`."""
+    harness = CpmHarness(program, out, cpu_class)
+    if zex_selection is not None:
+        harness.select_zex_tests(list(zex_selection))
+    return harness.run(max_tstates)
