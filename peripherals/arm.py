@@ -1,0 +1,513 @@
+"""The MiniMover-5 arm: six steppers, cable drives, joints, hand, and the
+record of a run.
+
+The card (peripherals.minimover_card) drives this model only through
+
+    arm.on_latch(motor, energised, tstate)   # every motor-latch write
+    arm.grip_switch_closed                   # read for aux input bit 7
+
+with motor 0..5 = base, shoulder, elbow, wrist right, wrist left, hand,
+``energised`` the 4-bit mask of windings on after the VI-E NAND gating, and
+``tstate`` the absolute emulated T-state of the write strobe.  No wall clock
+and no CPU: time is the T-states the card passes in.
+
+Modelling choices (each cites the manual where it can; the rest are our
+decisions, stated so they can be checked):
+
+* Phases (V-A, Table 16): each motor keeps the index of the Table 16 state its
+  rotor is aligned with.  A new energised state d = 1, 2 or 3 states away turns
+  the rotor d half-steps the short way (:func:`peripherals.stepper.state_distance`);
+  4 away is indeterminate: the rotor stays, the event is flagged.  Writing the
+  state the rotor already holds is no step.  Mask 0 (all off) frees the motor:
+  no holding torque, the rotor keeps its state and can be back-driven
+  (:meth:`MiniMoverArm.back_drive`).  The nine masks the gating can produce
+  are all there are; any other mask is a contract violation -> ValueError.
+* First energising from free: no special case.  The free rotor rests at the
+  state it was last in (moved along by any back-driving), and the new pattern
+  is compared with that state like any other write: same state -> no step;
+  1-3 away -> real half-steps, counted, subject to slip and end stops.
+* Lost steps stay lost: after a slipped, stalled or indeterminate event the
+  rotor's electrical state is taken to be the new pattern (it re-locks to the
+  field) while its mechanical position did not advance, so commanded and
+  actual positions part permanently, as the Table 3 footnote warns.
+* Slip (V-B, V-C, Table 3): a motor's maximum no-slip rate is 525 / 370 / 230
+  half-steps/s for load none / half / rated; the base never lifts, so it
+  always has the no-load rate (V-B).  The hand also uses the no-load rate
+  ("opening the hand / closing the hand until contact may always be done at
+  no-load speed", V-C) except for steps that stretch the grip spring
+  ("developing a gripping force" needs care, V-C): those use the load's rate.
+  "Previous step" = the last event in which this motor's rotor actually moved
+  (slipped, stalled and indeterminate events do not count).  A step at T-state
+  t is lost when (t - t_prev) < CLOCK_HZ / rate, evaluated exactly with
+  rationals: (t - t_prev) * rate < CLOCK_HZ.  So at CLOCK_HZ = 10644500/6 the
+  smallest interval that keeps a step is ceil(10644500 / (6 * rate)) =
+  3380 / 4795 / 7714 T-states for 525 / 370 / 230.  A two- or three-state jump
+  is one event for this test.  The first step a motor ever makes cannot slip.
+* Joints (VIII-A, Table 6): theta_i = theta_i(start) + sign_i * 360 * pos_i /
+  steps_i, steps = 5893, 5893, 3465, 1280, 1280, sign = +, -, +, -, + (Table
+  13 statement 420, ``@STEP S,C1,-C2,C3,-C4,C5``).  theta2, theta3, theta4,
+  theta5 are angles to the horizontal (IV-B: the cables hold the forearm's and
+  the hand's orientation when the shoulder / elbow move).
+* End stops (Table 2, read with Table 10 statements 360-370): base theta1 in
+  [-90, 90]; shoulder theta2 in [-35, 144]; elbow bend theta3 - theta2 in
+  [-149, 0] (Table 10 line 370 tests T2 - T3 in [0, 149]); wrist pitch
+  relative to the forearm P - theta3 in [-90, 90] (the differential sits in
+  the forearm's yoke; an absolute limit would put the manual's own "pitch
+  -90" poses of Table 13 on the stop); wrist roll R in [-180, 180].  A
+  half-step that would take any limit involving its motor further out of range
+  stalls: the rotor does not move, the half-step is counted in ``stalled``.
+  (So a shoulder step can stall on the elbow-bend stop, an elbow step on the
+  wrist-pitch stop.)  Limits are configurable.
+* Hand (IV-C, VIII-E, Figure 17): opening in hand-motor steps
+  G = G_start*309 + pos_hand - ELBOW_TO_HAND_COUPLING * pos_elbow.  Positive
+  hand steps open (Table 13 statements 460-470).  The hand cannot close below
+  the object (width configurable, 0 = closes on itself): where G reaches the
+  object the grip switch closes, and G below it is grip-spring stretch (the
+  fingers stay on the object); opening again first relaxes the spring.  The
+  hand motor stalls at the 3 in open stop (Table 2) and when the spring
+  stretch would exceed ``grip_spring_travel_steps`` (an assumption: Figure 17's
+  curve is not in our copy of the manual; default 150 steps).  Elbow motion
+  changes G through the coupling but never stalls on the hand's limits (the
+  cable slackens past fully open; the spring absorbs the rest).
+* The elbow-to-hand coupling (IV-C, VII-A): one hand-motor step of grip cable
+  taken up per elbow-motor step in the positive direction
+  (ELBOW_TO_HAND_COUPLING = 1).  IV-C says the driver uncouples them "by
+  playing out the grip cable by an amount equal to the rotation of the
+  elbow"; all six drums share one shaft and gear type (IV-B), so we take
+  equal amounts in steps.  The sign is our assumption.  An @STEP runner
+  compensates with J6_sent = J6 + ELBOW_TO_HAND_COUPLING * J3.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from peripherals import kinematics as kin
+from peripherals import run_record
+from peripherals.run_record import EVENT_DTYPE, LATCH_DTYPE, MOTOR_NAMES
+from peripherals.stepper import (HALF_STEPS_PER_STATE_CYCLE, INDETERMINATE_DISTANCE,
+                                 PHASE_SEQUENCE, STATE_INDEX, WINDINGS_FREE,
+                                 is_gated_mask, state_distance)
+
+try:  # the machine owner's clock constant (COMMON.md item 3)
+    from emu.trs80.clock import CLOCK_HZ
+except ImportError:  # pragma: no cover - until emu/trs80/clock.py exists
+    CLOCK_HZ = Fraction(10_644_500, 6)   # same value: 10.6445 MHz crystal / 6
+
+BASE, SHOULDER, ELBOW, WRIST_RIGHT, WRIST_LEFT, HAND = range(6)
+MOTOR_COUNT = 6
+
+# Table 3: maximum no-slip stepping rates, half-steps per second.
+NO_SLIP_RATES = {"none": 525, "half": 370, "rated": 230}
+
+# See the module docstring: hand-motor steps of grip cable per elbow step.
+ELBOW_TO_HAND_COUPLING = 1
+
+HAND_MAX_OPENING_IN = 3.0            # Table 2: hand 0-3 in
+DEFAULT_GRIP_SPRING_TRAVEL_STEPS = 150  # assumption (Figure 17 not available)
+
+# Table 2 ranges, degrees (see the module docstring for how each is read).
+TABLE_2_LIMITS = {
+    "base": (-90.0, 90.0),
+    "shoulder": (-35.0, 144.0),
+    "elbow_bend": (-149.0, 0.0),
+    "wrist_pitch": (-90.0, 90.0),
+    "wrist_roll": (-180.0, 180.0),
+}
+# Which motors each limit depends on (a step of one of them can stall on it).
+_LIMIT_MOTORS = {
+    "base": (BASE,),
+    "shoulder": (SHOULDER,),
+    "elbow_bend": (SHOULDER, ELBOW),
+    "wrist_pitch": (ELBOW, WRIST_RIGHT, WRIST_LEFT),
+    "wrist_roll": (WRIST_RIGHT, WRIST_LEFT),
+}
+
+_EPS = 1e-9   # float tolerance on limit comparisons (angles are sums of exact steps)
+
+
+@dataclass(frozen=True)
+class ArmPose:
+    """Joint angles (degrees, VIII-A) and hand opening (inches)."""
+    base_deg: float = 0.0
+    shoulder_deg: float = 0.0
+    elbow_deg: float = 0.0
+    wrist_right_deg: float = 0.0
+    wrist_left_deg: float = 0.0
+    hand_opening_in: float = 1.0
+
+    @classmethod
+    def from_fingertip(cls, x: float, y: float, z: float, pitch_deg: float,
+                       roll_deg: float, hand_opening_in: float = 1.0) -> "ArmPose":
+        """Pose from Cartesian fingertip coordinates (inches) by Table 9."""
+        t = kin.backward_solution(x, y, z, pitch_deg, roll_deg)
+        return cls(*t, hand_opening_in=hand_opening_in)
+
+
+# The default starting pose is the manual's own initialisation point: Table 13
+# statement 10000, DATA 5,0,0,-90,0 -- fingertips on the table 5 in in front
+# of the base pivot, hand pointing straight down, roll 0 -- solved for joint
+# angles with the Table 7 lengths (theta2 ~ 25.3, theta3 ~ -100.9 degrees);
+# hand 1 in open (Table 13 sets GR = 0 steps there: no opening is implied).
+DEFAULT_POSE = ArmPose.from_fingertip(5.0, 0.0, 0.0, -90.0, 0.0, hand_opening_in=1.0)
+
+
+def _as_fraction(value) -> Fraction:
+    # CLOCK_HZ may be a float (10644500/6 does not terminate in binary):
+    # recover the exact ratio so that threshold tests are exact.
+    return Fraction(value).limit_denominator(1_000_000)
+
+
+class MiniMoverArm:
+    """Stepper/cable model of one MiniMover-5, driven by latch writes."""
+
+    def __init__(self, *, load: str = "none", pose: ArmPose = DEFAULT_POSE,
+                 object_width_in: float = 0.0,
+                 grip_spring_travel_steps: float = DEFAULT_GRIP_SPRING_TRAVEL_STEPS,
+                 joint_limits: Mapping[str, tuple[float, float]] | None = None,
+                 clock_hz=CLOCK_HZ,
+                 initial_phase_index: int | Sequence[int] = 0,
+                 rate_overrides: Mapping[int, int] | None = None) -> None:
+        if load not in NO_SLIP_RATES:
+            raise ValueError(f"load must be one of {sorted(NO_SLIP_RATES)}, not {load!r}")
+        self.load = load
+        self.clock_hz = _as_fraction(clock_hz)
+        if self.clock_hz <= 0:
+            raise ValueError("clock_hz must be positive")
+        self.pose = pose
+        self.object_width_in = float(object_width_in)
+        if not 0.0 <= self.object_width_in <= HAND_MAX_OPENING_IN:
+            raise ValueError(f"object_width_in must be 0..{HAND_MAX_OPENING_IN} in")
+        if not self.object_width_in <= pose.hand_opening_in <= HAND_MAX_OPENING_IN:
+            raise ValueError("pose.hand_opening_in must lie between the object width "
+                             f"and {HAND_MAX_OPENING_IN} in")
+        if grip_spring_travel_steps < 0:
+            raise ValueError("grip_spring_travel_steps must be >= 0")
+        self.grip_spring_travel_steps = float(grip_spring_travel_steps)
+        limits = dict(TABLE_2_LIMITS)
+        if joint_limits:
+            unknown = set(joint_limits) - set(limits)
+            if unknown:
+                raise ValueError(f"unknown joint limit(s) {sorted(unknown)}")
+            limits.update(joint_limits)
+        self.joint_limits = limits
+
+        if isinstance(initial_phase_index, int):
+            initial_phase_index = [initial_phase_index] * MOTOR_COUNT
+        if len(initial_phase_index) != MOTOR_COUNT or not all(
+                0 <= i < HALF_STEPS_PER_STATE_CYCLE for i in initial_phase_index):
+            raise ValueError("initial_phase_index: six indices 0..7 into Table 16")
+
+        self._rates = [NO_SLIP_RATES[load]] * MOTOR_COUNT
+        self._rates[BASE] = NO_SLIP_RATES["none"]        # V-B: the base does not lift
+        self._hand_free_rate = NO_SLIP_RATES["none"]     # V-C: open / close to contact
+        self._hand_squeeze_rate = NO_SLIP_RATES[load]    # V-C: developing grip force
+        for motor, rate in (rate_overrides or {}).items():
+            if not 0 <= motor < MOTOR_COUNT or rate <= 0:
+                raise ValueError(f"rate_overrides: bad entry {motor}: {rate}")
+            self._rates[motor] = rate
+            if motor == HAND:
+                self._hand_free_rate = self._hand_squeeze_rate = rate
+
+        self._theta0 = (pose.base_deg, pose.shoulder_deg, pose.elbow_deg,
+                        pose.wrist_right_deg, pose.wrist_left_deg)
+        self._deg_per_step = tuple(s * 360.0 / n for s, n in
+                                   zip(kin.STEP_SIGN, kin.STEPS_PER_REVOLUTION))
+        self._hand_start_steps = pose.hand_opening_in * kin.HAND_STEPS_PER_INCH
+        self._object_steps = self.object_width_in * kin.HAND_STEPS_PER_INCH
+        self._hand_max_steps = HAND_MAX_OPENING_IN * kin.HAND_STEPS_PER_INCH
+
+        self._pos = [0] * MOTOR_COUNT                 # half-steps since the start
+        self._state = list(initial_phase_index)       # Table 16 index of the rotor
+        self._energised = [WINDINGS_FREE] * MOTOR_COUNT
+        self._last_move = [None] * MOTOR_COUNT        # T-state of the last real move
+        self._last_tstate = None
+        self.steps_made = [0] * MOTOR_COUNT           # half-steps actually turned
+        self.slipped_steps = [0] * MOTOR_COUNT        # half-steps lost to speed
+        self.stalled_steps = [0] * MOTOR_COUNT        # half-steps lost at end stops
+        self.indeterminate_events = [0] * MOTOR_COUNT
+        self._events: list[tuple] = []
+        self._latch_log: list[tuple[int, int, int]] = []
+        self._events_cache = None
+
+        bad = [name for name, v in self._limit_violations(self._pos).items() if v > _EPS]
+        if bad:
+            raise ValueError(f"start pose is outside the joint limits: {', '.join(bad)}")
+
+    # ------------------------------------------------------------ the card contract
+
+    def on_latch(self, motor: int, energised: int, tstate: int) -> None:
+        """A write to motor latch ``motor`` at absolute T-state ``tstate`` left
+        the windings in ``energised`` on (after the card's gating)."""
+        if not isinstance(motor, (int, np.integer)) or not 0 <= motor < MOTOR_COUNT:
+            raise ValueError(f"on_latch: motor must be 0..5, not {motor!r}")
+        if not isinstance(energised, (int, np.integer)) or not is_gated_mask(int(energised)):
+            raise ValueError(f"on_latch: winding mask {energised!r} for motor {motor} "
+                             "is not one the NAND gating can produce (VI-E)")
+        self._check_time(tstate)
+        self._latch_log.append((tstate, motor, energised))
+        previous = self._energised[motor]
+        self._energised[motor] = energised
+        if energised == WINDINGS_FREE:
+            return                       # free: no torque, the rotor stays put
+        target = STATE_INDEX[energised]
+        current = self._state[motor]
+        if target == current:
+            return                       # holding the state the rotor is in
+        requested = state_distance(current, target)
+        self._state[motor] = target      # the rotor (re)locks to the field
+        if requested == INDETERMINATE_DISTANCE:
+            self.indeterminate_events[motor] += 1
+            self._record(tstate, motor, previous, energised, requested, 0,
+                         indeterminate=True)
+            return
+        sign = 1 if requested > 0 else -1
+        last = self._last_move[motor]
+        if last is not None:
+            rate = self._rate(motor, sign)
+            if (tstate - last) * rate < self.clock_hz:
+                self.slipped_steps[motor] += abs(requested)
+                self._record(tstate, motor, previous, energised, requested, 0,
+                             slipped=True)
+                return
+        moved = 0
+        stalled = False
+        for _ in range(abs(requested)):
+            if self._blocked(motor, sign):
+                stalled = True
+                break
+            self._pos[motor] += sign
+            moved += sign
+        if stalled:
+            self.stalled_steps[motor] += abs(requested) - abs(moved)
+        if moved:
+            self.steps_made[motor] += abs(moved)
+            self._last_move[motor] = tstate
+        self._record(tstate, motor, previous, energised, requested, moved,
+                     stalled=stalled)
+
+    @property
+    def grip_switch_closed(self) -> bool:
+        """IV-C: the grip switch closes when the fingers meet the object (or
+        each other): hand opening at the object width, spring under tension."""
+        return self._hand_free_steps() <= self._object_steps + _EPS
+
+    # ------------------------------------------------------------ by hand
+
+    def back_drive(self, motor: int, half_steps: int, tstate: int) -> int:
+        """Move a FREE motor's joint by hand (VII-D: @RESET frees the motors
+        so the arm "can be back driven").  The rotor turns with it; the joint
+        stops at its end stop.  Returns the half-steps actually moved; the
+        move is recorded as ``manual`` events (one per half-step) at ``tstate``;
+        back-driving does not count as a motor step for the slip timing."""
+        if not isinstance(motor, (int, np.integer)) or not 0 <= motor < MOTOR_COUNT:
+            raise ValueError(f"back_drive: motor must be 0..5, not {motor!r}")
+        if self._energised[motor] != WINDINGS_FREE:
+            raise ValueError(f"back_drive: motor {motor} ({MOTOR_NAMES[motor]}) is "
+                             "energised and holds its position; free it first")
+        self._check_time(tstate)
+        if not isinstance(half_steps, (int, np.integer)):
+            raise ValueError(f"back_drive: half_steps must be an integer, not {half_steps!r}")
+        sign = 1 if half_steps > 0 else -1
+        moved = 0
+        for _ in range(abs(half_steps)):
+            if self._blocked(motor, sign):
+                self.stalled_steps[motor] += abs(half_steps) - abs(moved)
+                self._record(tstate, motor, WINDINGS_FREE, WINDINGS_FREE, sign, 0,
+                             stalled=True, manual=True)
+                break
+            self._pos[motor] += sign
+            moved += sign
+            self._state[motor] = (self._state[motor] + sign) % HALF_STEPS_PER_STATE_CYCLE
+            # one event per half-step turned by hand (the rotor's state moves too)
+            self._record(tstate, motor, WINDINGS_FREE, WINDINGS_FREE, sign, sign,
+                         manual=True)
+        return moved
+
+    # ------------------------------------------------------------ state
+
+    @property
+    def positions(self) -> tuple[int, ...]:
+        """Each motor's actual position, half-steps from the start pose."""
+        return tuple(self._pos)
+
+    @property
+    def energised(self) -> tuple[int, ...]:
+        """Each motor's current winding mask (0 = free)."""
+        return tuple(self._energised)
+
+    @property
+    def rotor_states(self) -> tuple[int, ...]:
+        """Each rotor's Table 16 state index (0..7)."""
+        return tuple(self._state)
+
+    def min_step_interval_tstates(self, motor: int, squeezing: bool = False) -> Fraction:
+        """CLOCK_HZ / rate: a move sooner than this after the motor's previous
+        real move slips (exact rational, T-states)."""
+        if motor == HAND and not squeezing:
+            rate = self._hand_free_rate
+        elif motor == HAND:
+            rate = self._hand_squeeze_rate
+        else:
+            rate = self._rates[motor]
+        return self.clock_hz / rate
+
+    def joint_angles_deg(self) -> kin.JointAngles:
+        return kin.JointAngles(*self._thetas(self._pos))
+
+    @property
+    def pitch_deg(self) -> float:
+        t = self._thetas(self._pos)
+        return (t[4] + t[3]) / 2.0                 # Eq. 1
+
+    @property
+    def roll_deg(self) -> float:
+        t = self._thetas(self._pos)
+        return (t[4] - t[3]) / 2.0                 # Eq. 2
+
+    @property
+    def hand_opening_in(self) -> float:
+        g = self._hand_free_steps()
+        return min(max(g, self._object_steps), self._hand_max_steps) / kin.HAND_STEPS_PER_INCH
+
+    @property
+    def grip_spring_steps(self) -> float:
+        """Grip-spring stretch in hand-motor steps (0 until contact)."""
+        return max(self._object_steps - self._hand_free_steps(), 0.0)
+
+    def fingertip(self, *, mm: bool = False, variable_hand_length: bool = False) -> kin.Fingertip:
+        """Table 8 forward solution with the Table 7 lengths; LL from Eq. 32
+        when ``variable_hand_length``."""
+        ll = (kin.hand_length_in(self.hand_opening_in) if variable_hand_length
+              else kin.HAND_LENGTH_IN)
+        tip = kin.forward_solution(*self._thetas(self._pos), ll=ll)
+        return tip.to_mm() if mm else tip
+
+    def motor_summary(self) -> list[dict]:
+        return [{"motor": m, "name": MOTOR_NAMES[m], "position": self._pos[m],
+                 "steps_made": self.steps_made[m], "slipped": self.slipped_steps[m],
+                 "stalled": self.stalled_steps[m],
+                 "indeterminate": self.indeterminate_events[m]}
+                for m in range(MOTOR_COUNT)]
+
+    # ------------------------------------------------------------ the record
+
+    @property
+    def step_events(self) -> np.ndarray:
+        """One row per step event (every write that asked a rotor to turn,
+        plus back-driving), with the joint state after it: EVENT_DTYPE."""
+        if self._events_cache is not None and len(self._events_cache) == len(self._events):
+            return self._events_cache
+        n = len(self._events)
+        out = np.zeros(n, dtype=EVENT_DTYPE)
+        if n:
+            raw = np.array(self._events, dtype=np.int64).reshape(n, -1)
+            (out["tstate"], out["motor"], out["previous_pattern"], out["pattern"],
+             out["requested"], out["moved"], out["slipped"], out["stalled"],
+             out["indeterminate"], out["manual"]) = raw[:, :10].T
+            out["direction"] = np.where(out["indeterminate"], 0, np.sign(out["requested"]))
+            pos = raw[:, 10:16]
+            for m, name in enumerate(MOTOR_NAMES):
+                out["pos_" + name] = pos[:, m]
+            thetas = [self._theta0[j] + self._deg_per_step[j] * pos[:, j] for j in range(5)]
+            for j in range(5):
+                out[f"theta{j + 1}_deg"] = thetas[j]
+            out["pitch_deg"] = (thetas[4] + thetas[3]) / 2.0
+            out["roll_deg"] = (thetas[4] - thetas[3]) / 2.0
+            g = (self._hand_start_steps + pos[:, HAND]
+                 - ELBOW_TO_HAND_COUPLING * pos[:, ELBOW])
+            out["hand_opening_in"] = (np.clip(g, self._object_steps, self._hand_max_steps)
+                                      / kin.HAND_STEPS_PER_INCH)
+            out["grip_spring_steps"] = np.maximum(self._object_steps - g, 0.0)
+            out["grip_switch_closed"] = g <= self._object_steps + _EPS
+            out["seconds"] = out["tstate"] / float(self.clock_hz)
+        self._events_cache = out
+        return out
+
+    @property
+    def latch_log(self) -> np.ndarray:
+        """Every motor-latch write, stepping or not: LATCH_DTYPE."""
+        out = np.zeros(len(self._latch_log), dtype=LATCH_DTYPE)
+        if self._latch_log:
+            raw = np.array(self._latch_log, dtype=np.int64)
+            out["tstate"], out["motor"], out["energised"] = raw.T
+            out["seconds"] = out["tstate"] / float(self.clock_hz)
+        return out
+
+    def write_events_csv(self, path) -> None:
+        run_record.write_events_csv(path, self.step_events)
+
+    def write_npz(self, path) -> None:
+        """Step events and latch log in one .npz (keys ``step_events``,
+        ``latch_log``)."""
+        run_record.write_npz(path, step_events=self.step_events, latch_log=self.latch_log)
+
+    def write_vcd(self, path, end_tstate: int | None = None) -> None:
+        """The 24 winding lines of the six latches, ns of emulated time."""
+        run_record.write_vcd(path, self._latch_log, self.clock_hz, end_tstate=end_tstate)
+
+    # ------------------------------------------------------------ internals
+
+    def _check_time(self, tstate) -> None:
+        if not isinstance(tstate, (int, np.integer)) or tstate < 0:
+            raise ValueError(f"tstate must be a non-negative integer, not {tstate!r}")
+        if self._last_tstate is not None and tstate < self._last_tstate:
+            raise ValueError(f"tstate {tstate} is earlier than the previous write "
+                             f"at {self._last_tstate}")
+        self._last_tstate = int(tstate)
+
+    def _rate(self, motor: int, sign: int) -> int:
+        if motor == HAND:
+            # V-C: squeezing (closing while the spring would stretch) is loaded.
+            squeezing = sign < 0 and self._hand_free_steps() - 1 < self._object_steps - _EPS
+            return self._hand_squeeze_rate if squeezing else self._hand_free_rate
+        return self._rates[motor]
+
+    def _thetas(self, pos) -> tuple[float, ...]:
+        return tuple(self._theta0[j] + self._deg_per_step[j] * pos[j] for j in range(5))
+
+    def _hand_free_steps(self, pos=None) -> float:
+        pos = self._pos if pos is None else pos
+        return self._hand_start_steps + pos[HAND] - ELBOW_TO_HAND_COUPLING * pos[ELBOW]
+
+    def _limit_values(self, pos) -> dict[str, float]:
+        t1, t2, t3, t4, t5 = self._thetas(pos)
+        return {"base": t1, "shoulder": t2, "elbow_bend": t3 - t2,
+                "wrist_pitch": (t5 + t4) / 2.0 - t3, "wrist_roll": (t5 - t4) / 2.0}
+
+    def _limit_violations(self, pos) -> dict[str, float]:
+        out = {}
+        for name, value in self._limit_values(pos).items():
+            lo, hi = self.joint_limits[name]
+            out[name] = max(lo - value, value - hi, 0.0)
+        return out
+
+    def _hand_violation(self, pos) -> float:
+        g = self._hand_free_steps(pos)
+        lo = self._object_steps - self.grip_spring_travel_steps
+        return max(lo - g, g - self._hand_max_steps, 0.0)
+
+    def _blocked(self, motor: int, sign: int) -> bool:
+        """Would one half-step of ``motor`` by ``sign`` push a limit that
+        depends on it further out of range?"""
+        after = list(self._pos)
+        after[motor] += sign
+        if motor == HAND:
+            v0, v1 = self._hand_violation(self._pos), self._hand_violation(after)
+            return v1 > _EPS and v1 > v0 + _EPS
+        before_v = self._limit_violations(self._pos)
+        after_v = self._limit_violations(after)
+        for name, motors in _LIMIT_MOTORS.items():
+            if motor in motors and after_v[name] > _EPS and after_v[name] > before_v[name] + _EPS:
+                return True
+        return False
+
+    def _record(self, tstate, motor, previous, pattern, requested, moved, *,
+                slipped=False, stalled=False, indeterminate=False, manual=False) -> None:
+        self._events.append((int(tstate), motor, previous, pattern, requested, moved,
+                             slipped, stalled, indeterminate, manual, *self._pos))
