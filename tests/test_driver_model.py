@@ -480,3 +480,24 @@ def test_assembled_bytes_match_listing_opcodes(assembled_driver):
             assert got == bytes([0x3E, 0x9E]), f"line {instr.line}"
         else:
             assert got == want, f"line {instr.line} {instr.text}: {got.hex()}"
+
+
+def test_isa_decode_of_the_listing_object_bytes():
+    # The object-code column of Table 17 (relocatable operands as printed,
+    # origins 0000' / 0000"), decoded by the shared instruction table.
+    isa = pytest.importorskip("emu.z80.isa", reason="emu/z80/isa.py not written yet")
+    memory = bytearray(0x10000)
+    for instr in dm.LISTING:
+        memory[instr.addr:instr.addr + instr.length] = bytes.fromhex(instr.obj)
+    memory[dm.TABP_OFFSET:dm.CODE_LENGTH] = bytes(dm.PHASE_TABLE)
+    for instr in dm.LISTING:
+        decoded = isa.decode(memory, instr.addr)
+        assert decoded.length == instr.length, f"line {instr.line} {instr.text}"
+        assert (decoded.tstates, decoded.tstates_taken) == (instr.tstates, instr.taken), (
+            f"line {instr.line} {instr.text}: model {instr.tstates}/{instr.taken}, "
+            f"isa {decoded.text} {decoded.tstates}/{decoded.tstates_taken}")
+        mnemonic = instr.text.split(":")[-1].split()[0]
+        assert decoded.text.split()[0] == mnemonic, f"line {instr.line}: {decoded.text}"
+    for block in dm.BLOCKS.values():
+        total = sum(isa.decode(memory, i.addr).tstates for i in block.instructions)
+        assert total == block.tstates, f"block {block.name} (lines {block.lines})"
