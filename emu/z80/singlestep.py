@@ -274,9 +274,13 @@ def run_test(test: dict, cpu_class=None, file: str = "") -> TestResult:
         if memory[addr] != value:
             diffs.append((f"ram[0x{addr:04x}]", value, memory[addr]))
     if memory != expected_memory:
+        import numpy  # only on this (failing) path
+
         listed = {addr for addr, _value in final["ram"]}
-        for addr in range(MEMORY_SIZE):
-            if addr not in listed and memory[addr] != expected_memory[addr]:
+        changed = numpy.flatnonzero(numpy.frombuffer(memory, numpy.uint8)
+                                    != numpy.frombuffer(expected_memory, numpy.uint8))
+        for addr in changed.tolist():
+            if addr not in listed:
                 diffs.append((f"ram[0x{addr:04x}] (unlisted)", expected_memory[addr], memory[addr]))
 
     # T-states: the count is len(cycles) (UPSTREAM_README.md).
