@@ -25,12 +25,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     single = sub.add_parser(
         "singlestep",
         help="SingleStepTests per-opcode JSON files (.json or .json.gz) or folders of them",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
         description=(
-            "Run every test in the SingleStepTests files (a folder means every .json/.json.gz "
-            "in it, sorted): one instruction per test, comparing registers, all flag bits, WZ, "
-            "Q, P, EI, IFF1/2, IM, R, I, RAM, port traffic, T-states = len(cycles) and the "
-            "T-state of each I/O access. Prints each failing test's differences and ends with "
-            "'N passed, M failed'; exit status 0 iff nothing failed.\n"
+            "Run every test in the SingleStepTests files (a folder means every .json/.json.gz\n"
+            "in it, sorted): one instruction per test, comparing registers, all flag bits, WZ,\n"
+            "Q, P, EI, IFF1/2, IM, R, I, RAM, port traffic, T-states = len(cycles) and the\n"
+            "T-state of each I/O access. Prints each failing test's differences and ends with\n"
+            "'N passed, M failed'; exit status 0 iff nothing failed.\n\n"
             "Example: mm5 conformance singlestep ../shared/conformance/singlestep/ed_b2.json.gz"
         ),
     )
