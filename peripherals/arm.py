@@ -94,10 +94,13 @@ from peripherals.stepper import (HALF_STEPS_PER_STATE_CYCLE, INDETERMINATE_DISTA
                                  PHASE_SEQUENCE, STATE_INDEX, WINDINGS_FREE,
                                  is_gated_mask, state_distance)
 
-try:  # the machine owner's clock constant (COMMON.md item 3)
-    from emu.trs80.clock import CLOCK_HZ
-except ImportError:  # pragma: no cover - until emu/trs80/clock.py exists
-    CLOCK_HZ = Fraction(10_644_500, 6)   # same value: 10.6445 MHz crystal / 6
+try:  # the machine owner's clock (COMMON.md item 3): 10.6445 MHz crystal / 6
+    from emu.trs80.clock import CLOCK_HZ, CRYSTAL_HZ
+    #: the same clock as an exact rational, for exact slip thresholds
+    CLOCK_HZ_EXACT = Fraction(CRYSTAL_HZ, 6)
+except ImportError:  # pragma: no cover - only if emu/trs80/clock.py is absent
+    CLOCK_HZ_EXACT = Fraction(10_644_500, 6)
+    CLOCK_HZ = float(CLOCK_HZ_EXACT)
 
 BASE, SHOULDER, ELBOW, WRIST_RIGHT, WRIST_LEFT, HAND = range(6)
 MOTOR_COUNT = 6
@@ -170,7 +173,7 @@ class MiniMoverArm:
                  object_width_in: float = 0.0,
                  grip_spring_travel_steps: float = DEFAULT_GRIP_SPRING_TRAVEL_STEPS,
                  joint_limits: Mapping[str, tuple[float, float]] | None = None,
-                 clock_hz=CLOCK_HZ,
+                 clock_hz=CLOCK_HZ_EXACT,
                  initial_phase_index: int | Sequence[int] = 0,
                  rate_overrides: Mapping[int, int] | None = None) -> None:
         if load not in NO_SLIP_RATES:
