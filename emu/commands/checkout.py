@@ -1,0 +1,154 @@
+"""``mm5 checkout``: the interface check-out of Section II-C on the emulated Model I.
+
+II-C checks the card from Level II BASIC: ``FOR I=152 TO 157: OUT I,10: NEXT I``
+must lock all six motors, ``... OUT I,0 ...`` must free them, and
+``PRINT INP(159)`` must print 15 with the hand open and 143 once the hand has
+been closed on the grip switch (184..191 for a card with J1 at E1-E3).  We
+have no BASIC ROM to ship, so each BASIC line becomes a small Z-80 program,
+hand-assembled below with one mnemonic per line, loaded at 4200H and run to
+its HALT on a 16K Model I with the card on the I/O bus.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import dataclass, field
+
+NAME = "checkout"
+HELP = """The interface check-out of Section II-C on the emulated Model I with the card:
+  mm5 checkout            (arm 1: ports 152-159)      mm5 checkout --arm 2   (184-191)"""
+
+PROGRAM_ORG = 0x4200
+RESULT_ADDR = 0x4300        # where the IN program stores what it read
+LOCK_PATTERN = 10           # II-C step (3): OUT I,10
+FREE_PATTERN = 0            # II-C step (5): OUT I,0
+HAND_OPEN_READS = 15        # II-C step (7)
+GRIP_CLOSED_READS = 143     # II-C step (8)
+STEP_BUDGET = 10_000        # T-states allowed per program (each takes well under 200)
+
+
+def out_loop_program(first_port: int, pattern: int) -> bytes:
+    """``FOR I=first TO first+5: OUT I,pattern: NEXT I`` as Z-80 code at 4200H."""
+    return bytes([
+        0x0E, first_port,   # 4200  LD   C,first_port  ; I = first motor port
+        0x06, 0x06,         # 4202  LD   B,6           ; six motors
+        0x3E, pattern,      # 4204  LD   A,pattern
+        0xED, 0x79,         # 4206  OUT  (C),A         ; OUT I,pattern
+        0x0C,               # 4208  INC  C             ; NEXT I
+        0x10, 0xFB,         # 4209  DJNZ 4206H         ; -5: back to the OUT
+        0x76,               # 420B  HALT
+    ])
+
+
+def in_program(input_port: int) -> bytes:
+    """``PRINT INP(input_port)`` as Z-80 code at 4200H: the value lands at 4300H."""
+    return bytes([
+        0xDB, input_port,   # 4200  IN   A,(input_port)
+        0x32, RESULT_ADDR & 0xFF, RESULT_ADDR >> 8,  # 4202  LD (4300H),A
+        0x76,               # 4205  HALT
+    ])
+
+
+@dataclass
+class CheckoutStep:
+    number: int
+    text: str
+    ok: bool
+    details: list[str] = field(default_factory=list)
+
+
+@dataclass
+class CheckoutResult:
+    arm: int
+    first_port: int
+    card_base: int
+    steps: list[CheckoutStep]
+    tstates: int
+    unclaimed_writes: list[tuple[int, int, int]] = field(default_factory=list)
+
+    @property
+    def passed(self) -> bool:
+        return all(step.ok for step in self.steps)
+
+
+def run_checkout(arm: int = 1, card_base: int | None = None) -> CheckoutResult:
+    """Run II-C steps (3)-(8) for ``arm`` (1: 152-159, 2: 184-191) on a card at
+    ``card_base`` (default: the card jumpered for that arm)."""
+    from emu.trs80.model1 import Model1
+    from peripherals.minimover_card import (ARM_JUMPERS, JUMPER_BASES, MOTOR_NAMES,
+                                            MiniMoverCard, winding_list)
+
+    first_port = JUMPER_BASES[ARM_JUMPERS[arm]]
+    card = MiniMoverCard(first_port if card_base is None else card_base)
+    machine = Model1(ram_kb=16)
+    machine.attach_card(card)
+
+    def run_program(code: bytes) -> None:
+        machine.load(PROGRAM_ORG, code)
+        machine.set_entry(PROGRAM_ORG)
+        machine.run(STEP_BUDGET)
+
+    last = first_port + 5
+    steps = []
+
+    run_program(out_loop_program(first_port, LOCK_PATTERN))
+    details = []
+    for motor, name in enumerate(MOTOR_NAMES):
+        on = card.energised(motor)
+        details.append(f"{name:<12} latch {card.motor_latches[motor]:02X}H  windings "
+                       f"{winding_list(on)} on  -> {'locked' if on else 'FREE'}")
+    steps.append(CheckoutStep(3, f"FOR I={first_port} TO {last}: OUT I,{LOCK_PATTERN}: NEXT I",
+                              True, details))
+    locked = all(not card.motor_free(motor) for motor in range(len(MOTOR_NAMES)))
+    steps.append(CheckoutStep(4, "the six drive gears are locked and resist turning", locked))
+
+    run_program(out_loop_program(first_port, FREE_PATTERN))
+    steps.append(CheckoutStep(5, f"FOR I={first_port} TO {last}: OUT I,0: NEXT I", True))
+    free = all(card.motor_free(motor) for motor in range(len(MOTOR_NAMES)))
+    steps.append(CheckoutStep(6, "the six drive gears are free to turn again", free,
+                              [] if free else ["some windings are still on"]))
+
+    for number, closed, expected, action in (
+            (7, False, HAND_OPEN_READS, "hand opened by turning its drive gear"),
+            (8, True, GRIP_CLOSED_READS, "hand closed until the grip switch clicks")):
+        card.grip_switch = closed
+        run_program(in_program(first_port + 7))
+        value = machine.memory.memory[RESULT_ADDR]
+        steps.append(CheckoutStep(number, f"{action}; PRINT INP({first_port + 7})",
+                                  value == expected,
+                                  [f"{value}    (the manual expects {expected})"]))
+    return CheckoutResult(arm, first_port, card.base, steps, machine.cpu.tstates,
+                          list(machine.unclaimed_writes))
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--arm", type=int, choices=(1, 2), default=1,
+                        help="the ports the check-out uses: 1 = 152-159 (J1 E1-E2), "
+                             "2 = 184-191 (J1 E1-E3); default 1")
+    parser.add_argument("--card", metavar="1|2|BASE",
+                        help="where the emulated card really is (default: jumpered for --arm); "
+                             "a mismatch shows what II-C looks like with the wrong jumper")
+
+
+def run(args) -> int:
+    from peripherals.minimover_card import parse_card_spec
+
+    base = parse_card_spec(args.card) if args.card is not None else None
+    result = run_checkout(args.arm, base)
+    out = sys.stdout
+    out.write(f"MiniMover-5 interface check-out (Section II-C), arm {result.arm}: "
+              f"ports {result.first_port}-{result.first_port + 7}; "
+              f"card at {result.card_base}-{result.card_base + 7}\n")
+    for step in result.steps:
+        verdict = "" if step.number in (3, 5) else ("  OK" if step.ok else "  FAILED")
+        out.write(f"({step.number}) {step.text}{verdict}\n")
+        for line in step.details:
+            out.write(f"      {line}\n")
+    if result.unclaimed_writes:
+        ports = sorted({port for port, _, _ in result.unclaimed_writes})
+        out.write(f"no device answered the OUTs to port(s) {', '.join(map(str, ports))}: "
+                  "is the card's jumper J1 where the check-out expects it (VI-B)?\n")
+    out.write(f"check-out {'passed' if result.passed else 'FAILED'} "
+              f"({result.tstates} T-states emulated)\n")
+    return 0 if result.passed else 1

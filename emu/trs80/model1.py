@@ -1,0 +1,179 @@
+"""The TRS-80 Model I: the Z-80, its memory map, its I/O bus and its clock.
+
+``Model1(ram_kb=16, expansion_interface=False, rom=None)`` composes
+
+* ``cpu``: the Z-80 (emu.z80.cpu.Z80), attached to
+* ``memory``: the Bus (memory_map.Model1Memory) -- the 64K map and, through
+  ``memory.io``, the I/O bus;
+* ``io``: the IOBus (iobus.py), with port FFH claimed by the Model I itself;
+* ``scheduler``: the T-state event scheduler that drives everything that
+  happens on its own, which on a Model I is only the Expansion Interface's
+  25 ms heartbeat.
+
+Time is the CPU's T-state count; nothing here reads the wall clock.  ``run``
+runs the CPU up to the next scheduled event with ``cpu.run(until=...)``, fires
+the events that are due and goes on, so a run is a pure function of the
+program, the options and the inputs given to it (keys, the grip switch).
+
+The heartbeat (EI only; off by default so that the arm's timing never depends
+on it unless asked for): every 44,352 T-states (CLOCK_HZ / 40) the EI sets D7
+of its interrupt latch, and /INT is asserted while the latch is set.  The CPU
+is level-triggered and samples /INT at instruction boundaries, so the
+interrupt is accepted (in IM 1: RST 38H) at the first boundary at or after the
+tick's T-state where IFF1 allows it.  Reading 37E0H clears the latch and /INT
+drops.  Ticks are scheduled at k * 44,352 from power-on, never from where the
+CPU happened to stop, so they do not drift.
+"""
+
+from __future__ import annotations
+
+import os
+
+from emu.errors import BudgetExceeded, UserError
+from emu.trs80.clock import CLOCK_HZ, HEARTBEAT_TSTATES
+from emu.trs80.iobus import CassettePortFF, IOBus
+from emu.trs80.memory_map import LATCH_HEARTBEAT, RAM_START, Model1Memory
+from emu.trs80.scheduler import EventScheduler
+
+HEARTBEAT_EVENT = "EI heartbeat"
+
+
+class Model1:
+    """A TRS-80 Model I (Level II), optionally with the Expansion Interface."""
+
+    def __init__(self, ram_kb: int = 16, expansion_interface: bool = False,
+                 rom: bytes | bytearray | str | os.PathLike | None = None,
+                 heartbeat: bool | None = None) -> None:
+        from emu.z80.cpu import Z80  # the CPU owner's core
+
+        self.io = IOBus()
+        self.memory = Model1Memory(ram_kb, expansion_interface, rom, io=self.io)
+        self.cpu = Z80(self.memory)
+        self.ram_kb = ram_kb
+        self.expansion_interface = expansion_interface
+        self.port_ff = CassettePortFF()
+        self.io.attach(self.port_ff, [CassettePortFF.PORT])
+        self.cards: list = []
+        self.scheduler = EventScheduler()
+        self.interrupt_latch = self.memory.interrupt_latch
+        self.interrupt_latch.on_change = self._set_int_line
+        #: (tstate, event) record of the machine's own happenings: heartbeat ticks
+        #: and their acknowledgement by a read of 37E0H are visible through the latch.
+        self.heartbeat_ticks: list[int] = []
+        if heartbeat is None:
+            heartbeat = expansion_interface
+        if heartbeat and not expansion_interface:
+            raise UserError("the 40 Hz heartbeat comes from the Expansion Interface: "
+                            "it needs expansion_interface=True (--ei)")
+        self.heartbeat = heartbeat
+        if heartbeat:
+            self.scheduler.schedule(self.cpu.tstates + HEARTBEAT_TSTATES, HEARTBEAT_EVENT,
+                                    self._heartbeat_tick, period=HEARTBEAT_TSTATES)
+
+    # -- wiring -------------------------------------------------------------------------
+    @property
+    def unclaimed_writes(self) -> list[tuple[int, int, int]]:
+        """(port, value, tstate) of every OUT to a port no device claims."""
+        return self.io.unclaimed_writes
+
+    @property
+    def keyboard(self):
+        return self.memory.keyboard
+
+    @property
+    def clock_hz(self) -> float:
+        return CLOCK_HZ
+
+    def attach_card(self, card) -> None:
+        """Put a MiniMover-5 card (or any device with ``ports()``) on the I/O bus."""
+        self.io.attach(card, card.ports())
+        self.cards.append(card)
+
+    def _set_int_line(self, asserted: bool) -> None:
+        self.cpu.int_line = asserted
+
+    def _heartbeat_tick(self, tstate: int) -> None:
+        self.heartbeat_ticks.append(tstate)
+        self.interrupt_latch.raise_bits(LATCH_HEARTBEAT)
+
+    # -- loading and running ------------------------------------------------------------
+    def load(self, addr: int, data: bytes | bytearray) -> None:
+        """Load bytes into RAM (or video RAM); outside it is a clear error."""
+        self.memory.load(addr, data)
+
+    def set_entry(self, pc: int, sp: int | None = None) -> None:
+        """Start executing at ``pc``; ``sp`` defaults to the top of RAM (stack grows down)."""
+        state = {"pc": pc & 0xFFFF, "halted": False}
+        state["sp"] = (self.memory.ram_end if sp is None else sp) & 0xFFFF
+        self.cpu.set_state(state)
+
+    def render_screen(self, graphics_char: str = "#") -> str:
+        return self.memory.render_screen(graphics_char)
+
+    def run_until(self, until: int, stop_on_halt: bool = True) -> str:
+        """Run to absolute T-state ``until`` (returns 'until') or a HALT ('halt')."""
+        cpu, scheduler = self.cpu, self.scheduler
+        while cpu.tstates < until:
+            next_event = scheduler.next_tstate()
+            target = until if next_event is None or next_event > until else next_event
+            if cpu.tstates < target:
+                reason = cpu.run(target)
+            else:
+                reason = "until"
+            scheduler.fire_due(cpu.tstates)
+            if reason == "halt" and stop_on_halt:
+                return "halt"
+        return "until"
+
+    def run(self, max_tstates: int, stop_on_halt: bool = True) -> str:
+        """Run until HALT, spending at most ``max_tstates`` T-states from now.
+
+        Returns 'halt'; raises BudgetExceeded when the budget is spent first.
+        """
+        if max_tstates <= 0:
+            raise UserError(f"T-state budget must be positive, got {max_tstates}")
+        start = self.cpu.tstates
+        reason = self.run_until(start + max_tstates, stop_on_halt)
+        if reason == "halt":
+            return reason
+        state = self.cpu.get_state()
+        raise BudgetExceeded(f"T-state budget of {max_tstates} spent without reaching HALT "
+                             f"(PC={state['pc']:04X}H after {self.cpu.tstates - start} T-states)")
+
+    def call(self, addr: int, max_tstates: int) -> int:
+        """CALL ``addr`` as a host would and run until it RETurns; returns the T-states spent.
+
+        The return address pushed is the address of the CALL's imaginary caller
+        (the current PC); the run ends when PC comes back to it with SP back
+        where it was.  Steps instruction by instruction (so events still fire
+        on time) and raises BudgetExceeded when the budget is spent first.
+        """
+        cpu = self.cpu
+        state = cpu.get_state()
+        return_pc, sp = state["pc"], (state["sp"] - 2) & 0xFFFF
+        self.memory.memory[sp] = return_pc & 0xFF
+        self.memory.memory[(sp + 1) & 0xFFFF] = return_pc >> 8
+        cpu.set_state({"pc": addr & 0xFFFF, "sp": sp, "halted": False})
+        start = cpu.tstates
+        limit = start + max_tstates
+        scheduler = self.scheduler
+        target_sp = state["sp"]
+        while cpu.tstates < limit:
+            cpu.step()
+            next_event = scheduler.next_tstate()
+            if next_event is not None and next_event <= cpu.tstates:
+                scheduler.fire_due(cpu.tstates)
+            current = cpu.get_state()
+            if current["pc"] == return_pc and current["sp"] == target_sp:
+                return cpu.tstates - start
+        raise BudgetExceeded(f"T-state budget of {max_tstates} spent before the routine at "
+                             f"{addr:04X}H returned")
+
+    # -- reporting ----------------------------------------------------------------------
+    def describe(self) -> str:
+        ei = "with Expansion Interface" if self.expansion_interface else "no Expansion Interface"
+        return (f"TRS-80 Model I, {self.ram_kb}K RAM (4000H-{self.memory.ram_end - 1:04X}H), {ei}, "
+                f"ROM {'loaded' if self.memory.rom_loaded else 'absent (reads FFH)'}")
+
+
+__all__ = ["Model1", "HEARTBEAT_EVENT", "RAM_START"]
