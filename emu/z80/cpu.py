@@ -1,0 +1,1166 @@
+"""The Z-80 core: every documented and undocumented instruction, exact to the T-state.
+
+The CPU knows nothing of the machine around it: it sees a ``Bus`` (see
+emu/z80/bus.py) and two interrupt inputs, ``int_line`` (level-triggered /INT)
+and ``nmi()`` (edge-triggered /NMI).
+
+How it is built (and why it is fast)
+------------------------------------
+The instruction handlers are generated at import time from the readable
+templates below: each group of instructions has a generator that writes the
+Python source of one handler per opcode, with the registers under their own
+names (``a``, ``f``, ``b`` ... ``ix``, ``sp``, ``pc``, ``wz``).  The source of
+all handlers is compiled once into a factory ``build(bus)``; every Z80 object
+calls it and gets its own closures, so the registers are closure cells, the
+hot loop is
+
+    while t < stop:
+        r += 1
+        t += ops[memory[pc]]()
+
+and each handler returns its own T-state count (the literal next to its code).
+One table (a list of 256 closures) per prefix: unprefixed, CB, ED, DD, FD,
+DDCB, FDCB.  The DD/FD tables are generated from the same templates as the
+unprefixed one with HL replaced by IX/IY (H/L by IXH/IXL; (HL) by (IX+d)).
+
+Hidden state modelled (and checked by SingleStepTests, the per-opcode JSON in
+../shared/conformance/singlestep): WZ (MEMPTR); Q, the latch of "flags were
+written by the last instruction" that SCF/CCF read; P, "the last instruction
+was LD A,I or LD A,R" (an interrupt accepted right after it clears P/V, the
+NMOS bug); EI, the one-instruction delay after EI.  Those three are kept as
+markers: the value of the refresh counter ``r`` when the event happened, so an
+instruction that does not write flags costs nothing for Q.  ``r`` is an
+unbounded counter of M1 cycles; R = r7 | (r & 0x7F) (bit 7 is kept from the
+last LD R,A, Zilog manual "LD R,A").
+
+References: Zilog Z80 CPU User Manual UM0080 (instruction tables, T-states by
+M-cycle, interrupt response); Sean Young, "The Undocumented Z80 Documented"
+v0.91 (undocumented opcodes, bits 3/5, MEMPTR, block instruction flags, Q);
+the SingleStepTests z80 data (T-states = len(cycles); port access offsets;
+repeating block-instruction flag quirks).
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Callable
+
+from emu.z80 import flags as _flags
+from emu.z80.bus import Bus
+
+# ---------------------------------------------------------------------------
+# Generator infrastructure
+# ---------------------------------------------------------------------------
+
+# Every closure cell the handlers may read or assign.
+_CELLS = (
+    "a f b c d e h l af_ bc_ de_ hl_ ix iy sp pc wz ireg r r7 im iff1 iff2 "
+    "q_at p_at ei_at halted halt_count t stop int_line int_data nmi_pending "
+    "write_floor hook_lo hook_hi"
+).split()
+_CELL_RES = [(name, re.compile(r"(?<![\w.])" + name + r"\b")) for name in _CELLS]
+
+_TABLES = ("base", "cb", "ed", "ix", "iy", "ixcb", "iycb")
+
+
+def _expand(body: str) -> str:
+    """Expand the template macros into plain Python.
+
+    Line macros (must stand alone on a line):
+      WRITE(addr, value)  memory write honouring bus.write_floor (addr: a name)
+      PUSH(expr)          push a 16-bit value: SP-1 <- high byte, SP-2 <- low byte
+      POP(name)           pop a 16-bit value into name
+    Expression macros:
+      READ(addr)    data read honouring the bus read hooks (addr: a name)
+      ARG(n)        the byte at PC+n (operand fetch, never hooked)
+      ARG16(n)      the little-endian word at PC+n
+      DISP(n)       the signed displacement byte at PC+n
+      NEXT(n)       statement: PC += n
+      FLAGS_WRITTEN statement: this instruction wrote F (the Q latch)
+    """
+    out = []
+    for line in body.strip("\n").split("\n"):
+        indent = line[: len(line) - len(line.lstrip())]
+        stripped = line.strip()
+        m = re.fullmatch(r"WRITE\((\w+), (.+)\)", stripped)
+        if m:
+            addr, value = m.groups()
+            out.append(f"{indent}if {addr} >= write_floor: memory[{addr}] = {value}")
+            out.append(f"{indent}else: bus_write({addr}, {value})")
+            continue
+        m = re.fullmatch(r"PUSH\((.+)\)", stripped)
+        if m:
+            out.append(f"{indent}pushed = {m.group(1)}")
+            out.append(f"{indent}sp = (sp - 1) & 0xFFFF")
+            out.append(f"{indent}if sp >= write_floor: memory[sp] = pushed >> 8")
+            out.append(f"{indent}else: bus_write(sp, pushed >> 8)")
+            out.append(f"{indent}sp = (sp - 1) & 0xFFFF")
+            out.append(f"{indent}if sp >= write_floor: memory[sp] = pushed & 0xFF")
+            out.append(f"{indent}else: bus_write(sp, pushed & 0xFF)")
+            continue
+        m = re.fullmatch(r"POP\((\w+)\)", stripped)
+        if m:
+            name = m.group(1)
+            out.append(f"{indent}{name} = READ(sp)")
+            out.append(f"{indent}sp = (sp + 1) & 0xFFFF")
+            out.append(f"{indent}{name} |= READ(sp) << 8")
+            out.append(f"{indent}sp = (sp + 1) & 0xFFFF")
+            continue
+        out.append(line)
+    text = "\n".join(out)
+    text = re.sub(r"READ\((\w+)\)", r"(bus_read(\1) if \1 < hook_hi and \1 >= hook_lo else memory[\1])", text)
+    text = re.sub(r"ARG16\((\d+)\)",
+                  lambda m: f"(memory[(pc + {m.group(1)}) & 0xFFFF] | memory[(pc + {int(m.group(1)) + 1}) & 0xFFFF] << 8)",
+                  text)
+    text = re.sub(r"ARG\((\d+)\)", r"memory[(pc + \1) & 0xFFFF]", text)
+    text = re.sub(r"DISP\((\d+)\)", r"((memory[(pc + \1) & 0xFFFF] ^ 0x80) - 0x80)", text)
+    text = re.sub(r"NEXT\((\d+)\)", r"pc = (pc + \1) & 0xFFFF", text)
+    text = text.replace("FLAGS_WRITTEN", "q_at = r")
+    return text
+
+
+class _Source:
+    """Collects the generated handlers and the seven dispatch tables."""
+
+    def __init__(self) -> None:
+        self.defs: list[str] = []
+        self.tables: dict[str, list] = {name: [None] * 256 for name in _TABLES}
+
+    def handler(self, table: str, opcode: int, mnemonic: str, body: str, params: str = "") -> None:
+        if self.tables[table][opcode] is not None:
+            raise AssertionError(f"{table} {opcode:02X} generated twice ({mnemonic})")
+        name = f"{table}_{opcode:02X}"
+        code = _expand(body)
+        cells = [cell for cell, pattern in _CELL_RES if pattern.search(code)]
+        lines = [f"    def {name}({params}):", f"        # {mnemonic}"]
+        if cells:
+            lines.append("        nonlocal " + ", ".join(cells))
+        lines.extend("        " + line for line in code.split("\n"))
+        self.defs.append("\n".join(lines))
+        self.tables[table][opcode] = (name, mnemonic)
+
+
+# ---------------------------------------------------------------------------
+# Operand descriptors
+# ---------------------------------------------------------------------------
+
+class _R8:
+    """An 8-bit register operand: its name, how to read it, how to assign it."""
+
+    def __init__(self, name: str, get: str, put: str) -> None:
+        self.name, self.get, self._put = name, get, put
+
+    def put(self, expr: str) -> str:
+        return self._put.format(expr)
+
+
+class _R16:
+    """A 16-bit register pair: read expression, assignment from a NAME."""
+
+    def __init__(self, name: str, get: str, put: str) -> None:
+        self.name, self.get, self._put = name, get, put
+
+    def put(self, value_name: str) -> str:
+        return self._put.format(v=value_name)
+
+
+def _pair(hi: str, lo: str) -> _R16:
+    return _R16((hi + lo).upper(), f"({hi} << 8 | {lo})", f"{hi} = {{v}} >> 8; {lo} = {{v}} & 0xFF")
+
+
+_A = _R8("A", "a", "a = {}")
+_REG8 = [_R8(n.upper(), n, n + " = {}") for n in "bcdehl"] + [None, _A]   # rrr field; 6 = (HL)
+_BC, _DE, _HL = _pair("b", "c"), _pair("d", "e"), _pair("h", "l")
+_SP = _R16("SP", "sp", "sp = {v}")
+_AF = _pair("a", "f")
+
+# Condition codes by the ccc field: (mnemonic, python test true when taken)
+_CONDITIONS = [("NZ", "not f & 0x40"), ("Z", "f & 0x40"), ("NC", "not f & 0x01"), ("C", "f & 0x01"),
+               ("PO", "not f & 0x04"), ("PE", "f & 0x04"), ("P", "not f & 0x80"), ("M", "f & 0x80")]
+
+
+class _Ctx:
+    """Unprefixed (HL) or DD/FD (IX/IY) flavour of the base table."""
+
+    def __init__(self, xy: str | None) -> None:
+        self.xy = xy
+        self.table = "base" if xy is None else xy
+        self.plen = 0 if xy is None else 1       # prefix bytes before the opcode
+        self.pt = 0 if xy is None else 4         # T-states of the prefix M1
+        if xy is None:
+            self.hl = _HL
+            self.reg8 = _REG8
+        else:
+            self.hl = _R16(xy.upper(), xy, xy + " = {v}")
+            self.reg8 = list(_REG8)
+            self.reg8[4] = _R8(xy.upper() + "H", f"({xy} >> 8)", xy + " = (" + xy + " & 0xFF) | ({}) << 8")
+            self.reg8[5] = _R8(xy.upper() + "L", f"({xy} & 0xFF)", xy + " = (" + xy + " & 0xFF00) | ({})")
+        self.rp = [_BC, _DE, self.hl, _SP]       # pp field of LD rr,nn / INC rr / ADD HL,rr
+        self.rp2 = [_BC, _DE, self.hl, _AF]      # qq field of PUSH/POP
+
+    @property
+    def prefix(self) -> str:
+        return "" if self.xy is None else ("DD " if self.xy == "ix" else "FD ")
+
+    def mem_operand(self, disp_at: int) -> tuple[str, str, str]:
+        """(mnemonic, statement computing `ea`, extra T) for (HL) or (IX+d)."""
+        if self.xy is None:
+            return "(HL)", "ea = h << 8 | l", ""
+        return (f"({self.xy.upper()}+d)",
+                f"ea = wz = ({self.xy} + DISP({disp_at})) & 0xFFFF", "")
+
+
+# ---------------------------------------------------------------------------
+# Unprefixed table and its DD/FD forms
+# ---------------------------------------------------------------------------
+
+def _gen_loads(src: _Source, ctx: _Ctx) -> None:
+    # 8-bit loads                     encoding              SZ5H3PNC  T (M-cycles)
+    # LD r,r'                         01rrrsss              ........   4 = 4
+    # LD r,(HL)                       01rrr110              ........   7 = 4,3
+    # LD (HL),r                       01110rrr              ........   7 = 4,3
+    # LD r,n                          00rrr110 nn           ........   7 = 4,3
+    # LD (HL),n                       00110110 nn           ........  10 = 4,3,3
+    # LD r',r'' (r = IXH/IXL)         DD 01rrrsss           ........   8 = 4,4
+    # LD r,(IX+d)                     DD 01rrr110 dd        ........  19 = 4,4,3,5,3
+    # LD (IX+d),r                     DD 01110rrr dd        ........  19 = 4,4,3,5,3
+    # LD r,n (r = IXH/IXL)            DD 00rrr110 nn        ........  11 = 4,4,3
+    # LD (IX+d),n                     DD 00110110 dd nn     ........  19 = 4,4,3,5,3
+    # LD A,(BC) / LD A,(DE)           000x1010              ........   7 = 4,3   WZ = rr+1
+    # LD (BC),A / LD (DE),A           000x0010              ........   7 = 4,3   WZ = A:(rr+1)low
+    # LD A,(nn)                       00111010 nn nn        ........  13 = 4,3,3,3  WZ = nn+1
+    # LD (nn),A                       00110010 nn nn        ........  13 = 4,3,3,3  WZ = A:(nn+1)low
+    p, pt = ctx.plen, ctx.pt
+    for dst_code in range(8):
+        for src_code in range(8):
+            opcode = 0x40 | dst_code << 3 | src_code
+            if opcode == 0x76:
+                continue                                   # HALT
+            if dst_code == 6 or src_code == 6:
+                mem, ea_stmt, _ = ctx.mem_operand(p + 1)
+                # with (IX+d) the other operand is the real H/L (Undocumented Z80 §3.4)
+                if src_code == 6:
+                    dst = _REG8[dst_code]
+                    body = f"{ea_stmt}\n{dst.put('READ(ea)')}\nNEXT({p + 2 if ctx.xy else 1})\nreturn {19 if ctx.xy else 7}"
+                    mnem = f"LD {dst.name},{mem}"
+                else:
+                    reg = _REG8[src_code]
+                    body = f"{ea_stmt}\nWRITE(ea, {reg.get})\nNEXT({p + 2 if ctx.xy else 1})\nreturn {19 if ctx.xy else 7}"
+                    mnem = f"LD {mem},{reg.name}"
+            else:
+                dst, srcr = ctx.reg8[dst_code], ctx.reg8[src_code]
+                if ctx.xy and dst is _REG8[dst_code] and srcr is _REG8[src_code]:
+                    continue                               # unaffected by the prefix
+                body = f"{dst.put(srcr.get)}\nNEXT({p + 1})\nreturn {pt + 4}"
+                mnem = f"LD {dst.name},{srcr.name}"
+            src.handler(ctx.table, opcode, ctx.prefix + mnem, body)
+    for code in range(8):
+        opcode = 0x06 | code << 3
+        if code == 6:
+            mem, ea_stmt, _ = ctx.mem_operand(p + 1)
+            n_at = p + 2 if ctx.xy else 1
+            body = f"{ea_stmt}\nWRITE(ea, ARG({n_at}))\nNEXT({n_at + 1})\nreturn {19 if ctx.xy else 10}"
+            src.handler(ctx.table, opcode, ctx.prefix + f"LD {mem},n", body)
+            continue
+        reg = ctx.reg8[code]
+        if ctx.xy and reg is _REG8[code]:
+            continue
+        src.handler(ctx.table, opcode, ctx.prefix + f"LD {reg.name},n",
+                    f"{reg.put(f'ARG({p + 1})')}\nNEXT({p + 2})\nreturn {pt + 7}")
+    if ctx.xy:
+        return
+    for opcode, pair in ((0x0A, _BC), (0x1A, _DE)):
+        src.handler("base", opcode, f"LD A,({pair.name})",
+                    f"ea = {pair.get}\na = READ(ea)\nwz = (ea + 1) & 0xFFFF\nNEXT(1)\nreturn 7")
+    for opcode, pair in ((0x02, _BC), (0x12, _DE)):
+        src.handler("base", opcode, f"LD ({pair.name}),A",
+                    f"ea = {pair.get}\nWRITE(ea, a)\nwz = a << 8 | ((ea + 1) & 0xFF)\nNEXT(1)\nreturn 7")
+    src.handler("base", 0x3A, "LD A,(nn)",
+                "ea = ARG16(1)\na = READ(ea)\nwz = (ea + 1) & 0xFFFF\nNEXT(3)\nreturn 13")
+    src.handler("base", 0x32, "LD (nn),A",
+                "ea = ARG16(1)\nWRITE(ea, a)\nwz = a << 8 | ((ea + 1) & 0xFF)\nNEXT(3)\nreturn 13")
+
+
+def _gen_loads16(src: _Source, ctx: _Ctx) -> None:
+    # 16-bit loads                    encoding              SZ5H3PNC  T (M-cycles)
+    # LD rr,nn                        00pp0001 nn nn        ........  10 = 4,3,3
+    # LD IX,nn                        DD 00100001 nn nn     ........  14 = 4,4,3,3
+    # LD (nn),HL                      00100010 nn nn        ........  16 = 4,3,3,3,3   WZ = nn+1
+    # LD HL,(nn)                      00101010 nn nn        ........  16 = 4,3,3,3,3   WZ = nn+1
+    # LD (nn),IX / LD IX,(nn)         DD 22/2A nn nn        ........  20 = 4,4,3,3,3,3
+    # LD SP,HL                        11111001              ........   6 = 6
+    # LD SP,IX                        DD F9                 ........  10 = 4,6
+    # PUSH qq                         11qq0101              ........  11 = 5,3,3
+    # POP qq                          11qq0001              ........  10 = 4,3,3
+    # PUSH IX / POP IX                DD E5 / DD E1         ........  15 = 4,5,3,3 / 14 = 4,4,3,3
+    # EX (SP),HL                      11100011              ........  19 = 4,3,4,3,5   WZ = new HL
+    # EX (SP),IX                      DD E3                 ........  23 = 4,4,3,4,3,5
+    p, pt = ctx.plen, ctx.pt
+    for pp, pair in enumerate(ctx.rp):
+        if ctx.xy and pair is not ctx.hl:
+            continue
+        src.handler(ctx.table, 0x01 | pp << 4, ctx.prefix + f"LD {pair.name},nn",
+                    f"v = ARG16({p + 1})\n{pair.put('v')}\nNEXT({p + 3})\nreturn {pt + 10}")
+    hl = ctx.hl
+    src.handler(ctx.table, 0x22, ctx.prefix + f"LD (nn),{hl.name}",
+                f"ea = ARG16({p + 1})\nv = {hl.get}\nWRITE(ea, v & 0xFF)\nwz = (ea + 1) & 0xFFFF\n"
+                f"WRITE(wz, v >> 8)\nNEXT({p + 3})\nreturn {pt + 16}")
+    src.handler(ctx.table, 0x2A, ctx.prefix + f"LD {hl.name},(nn)",
+                f"ea = ARG16({p + 1})\nv = READ(ea)\nwz = (ea + 1) & 0xFFFF\nv |= READ(wz) << 8\n"
+                f"{hl.put('v')}\nNEXT({p + 3})\nreturn {pt + 16}")
+    src.handler(ctx.table, 0xF9, ctx.prefix + f"LD SP,{hl.name}",
+                f"sp = {hl.get}\nNEXT({p + 1})\nreturn {pt + 6}")
+    for qq, pair in enumerate(ctx.rp2):
+        if ctx.xy and pair is not ctx.hl:
+            continue
+        src.handler(ctx.table, 0xC5 | qq << 4, ctx.prefix + f"PUSH {pair.name}",
+                    f"PUSH({pair.get})\nNEXT({p + 1})\nreturn {pt + 11}")
+        src.handler(ctx.table, 0xC1 | qq << 4, ctx.prefix + f"POP {pair.name}",
+                    f"POP(v)\n{pair.put('v')}\nNEXT({p + 1})\nreturn {pt + 10}")
+    src.handler(ctx.table, 0xE3, ctx.prefix + f"EX (SP),{hl.name}",
+                f"s1 = (sp + 1) & 0xFFFF\nv = READ(sp) | READ(s1) << 8\nold = {hl.get}\n"
+                f"WRITE(sp, old & 0xFF)\nWRITE(s1, old >> 8)\nwz = v\n{hl.put('v')}\nNEXT({p + 1})\nreturn {pt + 19}")
+
+
+def _gen_exchanges(src: _Source) -> None:
+    # Exchanges                       encoding              SZ5H3PNC  T
+    # EX DE,HL                        11101011              ........   4   (not affected by DD/FD)
+    # EX AF,AF'                       00001000              ........   4
+    # EXX                             11011001              ........   4
+    src.handler("base", 0xEB, "EX DE,HL", "d, e, h, l = h, l, d, e\nNEXT(1)\nreturn 4")
+    src.handler("base", 0x08, "EX AF,AF'", "a, f, af_ = af_ >> 8, af_ & 0xFF, a << 8 | f\nNEXT(1)\nreturn 4")
+    src.handler("base", 0xD9, "EXX",
+                "b, c, bc_ = bc_ >> 8, bc_ & 0xFF, b << 8 | c\n"
+                "d, e, de_ = de_ >> 8, de_ & 0xFF, d << 8 | e\n"
+                "h, l, hl_ = hl_ >> 8, hl_ & 0xFF, h << 8 | l\nNEXT(1)\nreturn 4")
+
+
+_ALU = [  # (mnemonic, statements computing a and f from operand name `v`)
+    ("ADD A,", "f = ADD_FLAGS[a << 8 | v]\na = (a + v) & 0xFF"),
+    ("ADC A,", "carry = f & 1\nf = ADD_FLAGS[carry << 16 | a << 8 | v]\na = (a + v + carry) & 0xFF"),
+    ("SUB ", "f = SUB_FLAGS[a << 8 | v]\na = (a - v) & 0xFF"),
+    ("SBC A,", "carry = f & 1\nf = SUB_FLAGS[carry << 16 | a << 8 | v]\na = (a - v - carry) & 0xFF"),
+    ("AND ", "a &= v\nf = SZ53P[a] | 0x10"),                      # H set (Zilog manual, AND)
+    ("XOR ", "a ^= v\nf = SZ53P[a]"),
+    ("OR ", "a |= v\nf = SZ53P[a]"),
+    ("CP ", "f = CP_FLAGS[a << 8 | v]"),                          # 5,3 from the operand
+]
+
+
+def _gen_alu(src: _Source, ctx: _Ctx) -> None:
+    # 8-bit arithmetic/logic          encoding              SZ5H3PNC  T (M-cycles)
+    # ADD/ADC/SUB/SBC A,r             10ooosss              SZ5H3VNC   4 = 4
+    # AND/XOR/OR r                    10ooosss              SZ513P00 / SZ503P00  4
+    # CP r                            10111sss              SZ*H*VNC   4  (5,3 from r)
+    # ALU (HL)                        10ooo110              as above   7 = 4,3
+    # ALU n                           11ooo110 nn           as above   7 = 4,3
+    # ALU IXH/IXL                     DD 10ooo10x           as above   8 = 4,4
+    # ALU (IX+d)                      DD 10ooo110 dd        as above  19 = 4,4,3,5,3
+    p, pt = ctx.plen, ctx.pt
+    for op_code, (mnem, code) in enumerate(_ALU):
+        for s in range(8):
+            opcode = 0x80 | op_code << 3 | s
+            if s == 6:
+                mem, ea_stmt, _ = ctx.mem_operand(p + 1)
+                body = f"{ea_stmt}\nv = READ(ea)\n{code}\nFLAGS_WRITTEN\nNEXT({p + 2 if ctx.xy else 1})\nreturn {19 if ctx.xy else 7}"
+                src.handler(ctx.table, opcode, ctx.prefix + mnem + mem, body)
+                continue
+            reg = ctx.reg8[s]
+            if ctx.xy and reg is _REG8[s]:
+                continue
+            if reg.get.isidentifier():
+                operand = re.sub(r"\bv\b", reg.get, code)
+            else:
+                operand = f"v = {reg.get}\n{code}"
+            src.handler(ctx.table, opcode, ctx.prefix + mnem + reg.name,
+                        f"{operand}\nFLAGS_WRITTEN\nNEXT({p + 1})\nreturn {pt + 4}")
+        if not ctx.xy:
+            src.handler("base", 0xC6 | op_code << 3, mnem + "n",
+                        f"v = ARG(1)\n{code}\nFLAGS_WRITTEN\nNEXT(2)\nreturn 7")
+
+
+def _gen_incdec(src: _Source, ctx: _Ctx) -> None:
+    # INC/DEC                         encoding              SZ5H3PNC  T (M-cycles)
+    # INC r / DEC r                   00rrr100 / 00rrr101   SZ5H3V0- / SZ5H3V1-  4
+    # INC (HL) / DEC (HL)             0011010x              as above  11 = 4,4,3
+    # INC/DEC IXH/IXL                 DD 0010x10x           as above   8 = 4,4
+    # INC/DEC (IX+d)                  DD 0011010x dd        as above  23 = 4,4,3,5,4,3
+    # INC rr / DEC rr                 00pp0011 / 00pp1011   ........   6 = 6
+    # INC IX / DEC IX                 DD 23 / DD 2B         ........  10 = 4,6
+    p, pt = ctx.plen, ctx.pt
+    for name, delta, table, opbase in (("INC", "+ 1", "INC_FLAGS", 0x04), ("DEC", "- 1", "DEC_FLAGS", 0x05)):
+        for code in range(8):
+            opcode = opbase | code << 3
+            if code == 6:
+                mem, ea_stmt, _ = ctx.mem_operand(p + 1)
+                body = (f"{ea_stmt}\nv = (READ(ea) {delta}) & 0xFF\nWRITE(ea, v)\nf = (f & 0x01) | {table}[v]\n"
+                        f"FLAGS_WRITTEN\nNEXT({p + 2 if ctx.xy else 1})\nreturn {23 if ctx.xy else 11}")
+                src.handler(ctx.table, opcode, ctx.prefix + f"{name} {mem}", body)
+                continue
+            reg = ctx.reg8[code]
+            if ctx.xy and reg is _REG8[code]:
+                continue
+            if reg.get.isidentifier():
+                body = f"{reg.put(f'({reg.get} {delta}) & 0xFF')}\nf = (f & 0x01) | {table}[{reg.get}]"
+            else:
+                body = f"v = ({reg.get} {delta}) & 0xFF\n{reg.put('v')}\nf = (f & 0x01) | {table}[v]"
+            src.handler(ctx.table, opcode, ctx.prefix + f"{name} {reg.name}",
+                        f"{body}\nFLAGS_WRITTEN\nNEXT({p + 1})\nreturn {pt + 4}")
+    for pp, pair in enumerate(ctx.rp):
+        if ctx.xy and pair is not ctx.hl:
+            continue
+        if pair in (_BC, _DE, _HL):
+            hi, lo = pair.get[1], pair.get[-2]
+            inc = f"if {lo} != 0xFF: {lo} += 1\nelse:\n    {lo} = 0\n    {hi} = ({hi} + 1) & 0xFF"
+            dec = f"if {lo}: {lo} -= 1\nelse:\n    {lo} = 0xFF\n    {hi} = ({hi} - 1) & 0xFF"
+        else:
+            reg = pair.get
+            inc, dec = f"{reg} = ({reg} + 1) & 0xFFFF", f"{reg} = ({reg} - 1) & 0xFFFF"
+        src.handler(ctx.table, 0x03 | pp << 4, ctx.prefix + f"INC {pair.name}",
+                    f"{inc}\nNEXT({p + 1})\nreturn {pt + 6}")
+        src.handler(ctx.table, 0x0B | pp << 4, ctx.prefix + f"DEC {pair.name}",
+                    f"{dec}\nNEXT({p + 1})\nreturn {pt + 6}")
+
+
+def _gen_add16(src: _Source, ctx: _Ctx) -> None:
+    # ADD HL,rr                       00pp1001              --5H3-0C  11 = 4,4,3   WZ = HL+1
+    # ADD IX,rr                       DD 00pp1001           --5H3-0C  15 = 4,4,4,3
+    # H = carry out of bit 11; 5,3 from the high byte of the result (Undocumented Z80 §4.1)
+    p, pt = ctx.plen, ctx.pt
+    hl = ctx.hl
+    for pp, pair in enumerate(ctx.rp):
+        body = (f"x = {hl.get}\ny = {pair.get}\nv = x + y\nwz = (x + 1) & 0xFFFF\n"
+                f"f = (f & 0xC4) | ((v >> 8) & 0x28) | (((x ^ y ^ v) >> 8) & 0x10) | (v >> 16)\n"
+                f"v &= 0xFFFF\n{hl.put('v')}\nFLAGS_WRITTEN\nNEXT({p + 1})\nreturn {pt + 11}")
+        src.handler(ctx.table, 0x09 | pp << 4, ctx.prefix + f"ADD {hl.name},{pair.name}", body)
+
+
+def _gen_rotate_acc_misc(src: _Source) -> None:
+    # Accumulator rotates and flag ops  encoding            SZ5H3PNC  T
+    # RLCA / RRCA / RLA / RRA         000xx111              --503-0C   4   (5,3 from A)
+    # DAA                             00100111              SZ5*3P-*   4
+    # CPL                             00101111              --513-1-   4
+    # SCF                             00110111              --*0*-01   4   5,3 = (A | (F ^ Q))
+    # CCF                             00111111              --***-0*   4   H = old C
+    # NOP                             00000000              ........   4
+    # HALT                            01110110              ........   4   then NOP M1s of 4 T
+    # DI / EI                         11110011 / 11111011   ........   4
+    src.handler("base", 0x00, "NOP", "NEXT(1)\nreturn 4")
+    src.handler("base", 0x07, "RLCA",
+                "a = ((a << 1) | (a >> 7)) & 0xFF\nf = (f & 0xC4) | (a & 0x29)\nFLAGS_WRITTEN\nNEXT(1)\nreturn 4")
+    src.handler("base", 0x0F, "RRCA",
+                "f = (f & 0xC4) | (a & 0x01)\na = ((a >> 1) | (a << 7)) & 0xFF\nf |= a & 0x28\nFLAGS_WRITTEN\nNEXT(1)\nreturn 4")
+    src.handler("base", 0x17, "RLA",
+                "v = (a << 1) | (f & 0x01)\na = v & 0xFF\nf = (f & 0xC4) | (a & 0x28) | (v >> 8)\nFLAGS_WRITTEN\nNEXT(1)\nreturn 4")
+    src.handler("base", 0x1F, "RRA",
+                "v = a & 0x01\na = (a >> 1) | ((f & 0x01) << 7)\nf = (f & 0xC4) | (a & 0x28) | v\nFLAGS_WRITTEN\nNEXT(1)\nreturn 4")
+    # DAA: the correction of "The Undocumented Z80 Documented" §4.7
+    src.handler("base", 0x27, "DAA",
+                "low = a & 0x0F\ncarry = f & 0x01\nadjust = 0x06 if (f & 0x10 or low > 9) else 0\n"
+                "if carry or a > 0x99:\n    adjust |= 0x60\n    carry = 1\n"
+                "if f & 0x02:\n    half = 0x10 if (f & 0x10 and low < 6) else 0\n    a = (a - adjust) & 0xFF\n"
+                "else:\n    half = 0x10 if low > 9 else 0\n    a = (a + adjust) & 0xFF\n"
+                "f = SZ53P[a] | half | (f & 0x02) | carry\nFLAGS_WRITTEN\nNEXT(1)\nreturn 4")
+    src.handler("base", 0x2F, "CPL",
+                "a ^= 0xFF\nf = (f & 0xC5) | 0x12 | (a & 0x28)\nFLAGS_WRITTEN\nNEXT(1)\nreturn 4")
+    # Q is F when the previous instruction wrote the flags, else 0 (q_at != r - 1)
+    src.handler("base", 0x37, "SCF",
+                "q = f if q_at == r - 1 else 0\nf = (f & 0xC4) | (((q ^ f) | a) & 0x28) | 0x01\n"
+                "FLAGS_WRITTEN\nNEXT(1)\nreturn 4")
+    src.handler("base", 0x3F, "CCF",
+                "q = f if q_at == r - 1 else 0\n"
+                "f = ((f & 0xC5) | (((q ^ f) | a) & 0x28) | ((f & 0x01) << 4)) ^ 0x01\n"
+                "FLAGS_WRITTEN\nNEXT(1)\nreturn 4")
+    # HALT leaves PC after itself (as the conformance data shows); the NOP M1
+    # cycles while halted are counted by run()/step().
+    src.handler("base", 0x76, "HALT",
+                "halted = True\nhalt_count += 1\nstop = -1\nNEXT(1)\nreturn 4")
+    src.handler("base", 0xF3, "DI", "iff1 = iff2 = 0\nNEXT(1)\nreturn 4")
+    # EI: no maskable interrupt is accepted directly after it (Zilog manual, EI)
+    src.handler("base", 0xFB, "EI", "iff1 = iff2 = 1\nei_at = r\nstop = -1\nNEXT(1)\nreturn 4")
+
+
+def _gen_jumps(src: _Source, ctx: _Ctx) -> None:
+    # Jumps, calls, returns           encoding              SZ5H3PNC  T (M-cycles)
+    # JP nn / JP cc,nn                11000011 / 11ccc010   ........  10 = 4,3,3      WZ = nn
+    # JR e                            00011000 ee           ........  12 = 4,3,5      WZ = target
+    # JR cc,e (cc = NZ Z NC C)        001cc000 ee           ........  12 = 4,3,5 taken / 7 = 4,3
+    # DJNZ e                          00010000 ee           ........  13 = 5,3,5 taken / 8 = 5,3
+    # JP (HL) / JP (IX)               11101001 / DD E9      ........   4 / 8
+    # CALL nn                         11001101 nn nn        ........  17 = 4,3,4,3,3  WZ = nn
+    # CALL cc,nn                      11ccc100 nn nn        ........  17 taken / 10 = 4,3,3
+    # RET                             11001001              ........  10 = 4,3,3      WZ = address
+    # RET cc                          11ccc000              ........  11 = 5,3,3 taken / 5
+    # RST p                           11ppp111              ........  11 = 5,3,3      WZ = p
+    if ctx.xy:
+        src.handler(ctx.table, 0xE9, ctx.prefix + f"JP ({ctx.hl.name})", f"pc = {ctx.xy}\nreturn 8")
+        return
+    src.handler("base", 0xE9, "JP (HL)", "pc = h << 8 | l\nreturn 4")
+    src.handler("base", 0xC3, "JP nn", "pc = wz = ARG16(1)\nreturn 10")
+    src.handler("base", 0x18, "JR e", "pc = wz = (pc + 2 + DISP(1)) & 0xFFFF\nreturn 12")
+    src.handler("base", 0x10, "DJNZ e",
+                "b = (b - 1) & 0xFF\nif b:\n    pc = wz = (pc + 2 + DISP(1)) & 0xFFFF\n    return 13\nNEXT(2)\nreturn 8")
+    src.handler("base", 0xCD, "CALL nn", "wz = ARG16(1)\nPUSH((pc + 3) & 0xFFFF)\npc = wz\nreturn 17")
+    src.handler("base", 0xC9, "RET", "POP(v)\npc = wz = v\nreturn 10")
+    for ccc, (cname, test) in enumerate(_CONDITIONS):
+        src.handler("base", 0xC2 | ccc << 3, f"JP {cname},nn",
+                    f"wz = ARG16(1)\nif {test}: pc = wz\nelse: NEXT(3)\nreturn 10")
+        if ccc < 4:
+            src.handler("base", 0x20 | ccc << 3, f"JR {cname},e",
+                        f"if {test}:\n    pc = wz = (pc + 2 + DISP(1)) & 0xFFFF\n    return 12\nNEXT(2)\nreturn 7")
+        src.handler("base", 0xC4 | ccc << 3, f"CALL {cname},nn",
+                    f"wz = ARG16(1)\nif {test}:\n    PUSH((pc + 3) & 0xFFFF)\n    pc = wz\n    return 17\nNEXT(3)\nreturn 10")
+        src.handler("base", 0xC0 | ccc << 3, f"RET {cname}",
+                    f"if {test}:\n    POP(v)\n    pc = wz = v\n    return 11\nNEXT(1)\nreturn 5")
+    for ppp in range(8):
+        src.handler("base", 0xC7 | ppp << 3, f"RST {ppp * 8:02X}H",
+                    f"PUSH((pc + 1) & 0xFFFF)\npc = wz = {ppp * 8}\nreturn 11")
+
+
+def _gen_io_base(src: _Source) -> None:
+    # Port I/O                        encoding              SZ5H3PNC  T (M-cycles)  I/O at
+    # OUT (n),A                       11010011 nn           ........  11 = 4,3,4    T 9, port A:n
+    # IN A,(n)                        11011011 nn           ........  11 = 4,3,4    T 9, port A:n
+    # WZ: OUT -> A:(n+1)low, IN -> (A:n)+1 (Undocumented Z80 §4.1 / conformance data)
+    src.handler("base", 0xD3, "OUT (n),A",
+                "n = ARG(1)\nio_write(a << 8 | n, a, t + 9)\nwz = a << 8 | ((n + 1) & 0xFF)\nNEXT(2)\nreturn 11")
+    src.handler("base", 0xDB, "IN A,(n)",
+                "port = a << 8 | ARG(1)\na = io_read(port, t + 9) & 0xFF\nwz = (port + 1) & 0xFFFF\nNEXT(2)\nreturn 11")
+
+
+def _gen_prefixes(src: _Source) -> None:
+    # Prefix bytes: each is an M1 cycle of 4 T that increments R; the handler of
+    # the second byte, in the prefix's own table, does the rest.
+    # CB / ED / DD / FD               xx op                 see their tables
+    # DD CB dd op / FD CB dd op: dd and op are read as operands (no M1, R += 2 in all)
+    src.handler("base", 0xCB, "CB prefix", "r += 1\nreturn cb_ops[ARG(1)]()")
+    src.handler("base", 0xED, "ED prefix", "r += 1\nreturn ed_ops[ARG(1)]()")
+    src.handler("base", 0xDD, "DD prefix", "r += 1\nreturn ix_ops[ARG(1)]()")
+    src.handler("base", 0xFD, "FD prefix", "r += 1\nreturn iy_ops[ARG(1)]()")
+    for xy in ("ix", "iy"):
+        pre = "DD" if xy == "ix" else "FD"
+        src.handler(xy, 0xCB, f"{pre} CB prefix",
+                    f"ea = wz = ({xy} + DISP(2)) & 0xFFFF\nreturn {xy}cb_ops[ARG(3)](ea)")
+        # A DD/FD prefix followed by another DD/FD acts as a 4 T NOP and the
+        # next prefix begins a new instruction (Undocumented Z80 §3.5): the
+        # look-ahead M1 count is given back.
+        for opcode in (0xDD, 0xFD):
+            src.handler(xy, opcode, f"{pre} {opcode:02X} (prefix ignored)", "r -= 1\nNEXT(1)\nreturn 4")
+
+
+def _fill_passthrough(src: _Source, base_defs_names: list) -> None:
+    """DD/FD followed by an opcode that does not involve HL: the prefix costs
+    4 T and the unprefixed instruction runs (Undocumented Z80 §3.5).  The
+    prefix's 4 T are added to t around the call so that a port access inside
+    gets its absolute T-state right."""
+    for xy in ("ix", "iy"):
+        pre = "DD" if xy == "ix" else "FD"
+        for opcode in range(256):
+            if src.tables[xy][opcode] is None:
+                name, mnem = src.tables["base"][opcode]
+                src.handler(xy, opcode, f"{pre} {mnem} (prefix ignored)",
+                            f"NEXT(1)\nt += 4\nn = {name}()\nt -= 4\nreturn n + 4")
+
+
+# ---------------------------------------------------------------------------
+# CB table and DDCB/FDCB
+# ---------------------------------------------------------------------------
+
+_SHIFTS = [  # (mnemonic, statements computing `v` (result) and `f` from `v` (operand))
+    ("RLC", "v = ((v << 1) | (v >> 7)) & 0xFF\nf = SZ53P[v] | (v & 0x01)"),
+    ("RRC", "carry = v & 0x01\nv = (v >> 1) | (carry << 7)\nf = SZ53P[v] | carry"),
+    ("RL", "v = (v << 1) | (f & 0x01)\nf = SZ53P[v & 0xFF] | (v >> 8)\nv &= 0xFF"),
+    ("RR", "carry = v & 0x01\nv = (v >> 1) | ((f & 0x01) << 7)\nf = SZ53P[v] | carry"),
+    ("SLA", "v <<= 1\nf = SZ53P[v & 0xFF] | (v >> 8)\nv &= 0xFF"),
+    ("SRA", "carry = v & 0x01\nv = (v >> 1) | (v & 0x80)\nf = SZ53P[v] | carry"),
+    ("SLL", "v = (v << 1) | 0x01\nf = SZ53P[v & 0xFF] | (v >> 8)\nv &= 0xFF"),   # undocumented: bit 0 = 1
+    ("SRL", "carry = v & 0x01\nv >>= 1\nf = SZ53P[v] | carry"),
+]
+
+
+def _gen_cb(src: _Source) -> None:
+    # CB table                        encoding              SZ5H3PNC  T (M-cycles)
+    # rot/shift r                     CB 00ooorrr           SZ503P0C   8 = 4,4
+    # rot/shift (HL)                  CB 00ooo110           SZ503P0C  15 = 4,4,4,3
+    # BIT b,r                         CB 01bbbrrr           *Z*1*Z0-   8 = 4,4   5,3 from r
+    # BIT b,(HL)                      CB 01bbb110           *Z*1*Z0-  12 = 4,4,4  5,3 from WZ high
+    # RES/SET b,r                     CB 1xbbbrrr           ........   8 = 4,4
+    # RES/SET b,(HL)                  CB 1xbbb110           ........  15 = 4,4,4,3
+    # BIT: S = bit 7 tested and set; P/V = Z (Undocumented Z80 §4.1)
+    for op_code, (mnem, code) in enumerate(_SHIFTS):
+        for s in range(8):
+            opcode = op_code << 3 | s
+            if s == 6:
+                src.handler("cb", opcode, f"{mnem} (HL)",
+                            f"ea = h << 8 | l\nv = READ(ea)\n{code}\nWRITE(ea, v)\nFLAGS_WRITTEN\nNEXT(2)\nreturn 15")
+            else:
+                reg = _REG8[s]
+                src.handler("cb", opcode, f"{mnem} {reg.name}",
+                            f"v = {reg.get}\n{code}\n{reg.put('v')}\nFLAGS_WRITTEN\nNEXT(2)\nreturn 8")
+    for bit in range(8):
+        mask = 1 << bit
+        sign = "0x80" if bit == 7 else "0"
+        for s in range(8):
+            if s == 6:
+                src.handler("cb", 0x40 | bit << 3 | s, f"BIT {bit},(HL)",
+                            f"ea = h << 8 | l\nv = READ(ea) & {mask}\n"
+                            f"f = (f & 0x01) | 0x10 | ((wz >> 8) & 0x28) | ((v and {sign}) if v else 0x44)\n"
+                            f"FLAGS_WRITTEN\nNEXT(2)\nreturn 12")
+                src.handler("cb", 0x80 | bit << 3 | s, f"RES {bit},(HL)",
+                            f"ea = h << 8 | l\nv = READ(ea) & {0xFF ^ mask}\nWRITE(ea, v)\nNEXT(2)\nreturn 15")
+                src.handler("cb", 0xC0 | bit << 3 | s, f"SET {bit},(HL)",
+                            f"ea = h << 8 | l\nv = READ(ea) | {mask}\nWRITE(ea, v)\nNEXT(2)\nreturn 15")
+            else:
+                reg = _REG8[s]
+                src.handler("cb", 0x40 | bit << 3 | s, f"BIT {bit},{reg.name}",
+                            f"v = {reg.get} & {mask}\n"
+                            f"f = (f & 0x01) | 0x10 | ({reg.get} & 0x28) | ((v and {sign}) if v else 0x44)\n"
+                            f"FLAGS_WRITTEN\nNEXT(2)\nreturn 8")
+                src.handler("cb", 0x80 | bit << 3 | s, f"RES {bit},{reg.name}",
+                            f"{reg.put(f'{reg.get} & {0xFF ^ mask}')}\nNEXT(2)\nreturn 8")
+                src.handler("cb", 0xC0 | bit << 3 | s, f"SET {bit},{reg.name}",
+                            f"{reg.put(f'{reg.get} | {mask}')}\nNEXT(2)\nreturn 8")
+
+
+def _gen_xycb(src: _Source) -> None:
+    # DDCB/FDCB table (ea = IX+d, WZ = ea, computed by the DD CB prefix handler)
+    #                                 encoding              SZ5H3PNC  T (M-cycles)
+    # rot/shift (IX+d)                DD CB dd 00ooo110     SZ503P0C  23 = 4,4,3,5,4,3
+    # rot/shift (IX+d),r  (undoc.)    DD CB dd 00ooorrr     SZ503P0C  23   result also into r
+    # BIT b,(IX+d)  (all rrr)         DD CB dd 01bbbrrr     *Z*1*Z0-  20 = 4,4,3,5,4  5,3 from ea high
+    # RES/SET b,(IX+d)[,r]            DD CB dd 1xbbbrrr     ........  23   result also into r
+    # (Undocumented Z80 §3.5: the result is copied to r unless rrr = 110)
+    for xy in ("ix", "iy"):
+        table = xy + "cb"
+        pre = "DD CB" if xy == "ix" else "FD CB"
+        idx = f"({xy.upper()}+d)"
+        for s in range(8):
+            copy = "" if s == 6 else "\n" + _REG8[s].put("v")
+            suffix = "" if s == 6 else "," + _REG8[s].name
+            for op_code, (mnem, code) in enumerate(_SHIFTS):
+                src.handler(table, op_code << 3 | s, f"{pre} {mnem} {idx}{suffix}",
+                            f"v = READ(ea)\n{code}\nWRITE(ea, v){copy}\nFLAGS_WRITTEN\nNEXT(4)\nreturn 23",
+                            params="ea")
+            for bit in range(8):
+                mask = 1 << bit
+                sign = "0x80" if bit == 7 else "0"
+                src.handler(table, 0x40 | bit << 3 | s, f"{pre} BIT {bit},{idx}",
+                            f"v = READ(ea) & {mask}\n"
+                            f"f = (f & 0x01) | 0x10 | ((ea >> 8) & 0x28) | ((v and {sign}) if v else 0x44)\n"
+                            f"FLAGS_WRITTEN\nNEXT(4)\nreturn 20", params="ea")
+                src.handler(table, 0x80 | bit << 3 | s, f"{pre} RES {bit},{idx}{suffix}",
+                            f"v = READ(ea) & {0xFF ^ mask}\nWRITE(ea, v){copy}\nNEXT(4)\nreturn 23", params="ea")
+                src.handler(table, 0xC0 | bit << 3 | s, f"{pre} SET {bit},{idx}{suffix}",
+                            f"v = READ(ea) | {mask}\nWRITE(ea, v){copy}\nNEXT(4)\nreturn 23", params="ea")
+
+
+# ---------------------------------------------------------------------------
+# ED table
+# ---------------------------------------------------------------------------
+
+def _gen_ed(src: _Source) -> None:
+    # ED table                        encoding              SZ5H3PNC  T (M-cycles)   I/O at
+    # IN r,(C) / IN F,(C) (r=110)     ED 01rrr000           SZ503P0-  12 = 4,4,4    T 10  WZ = BC+1
+    # OUT (C),r / OUT (C),0 (r=110)   ED 01rrr001           ........  12 = 4,4,4    T 10  WZ = BC+1
+    # SBC HL,rr                       ED 01pp0010           SZ5H3V1C  15 = 4,4,4,3  WZ = HL+1
+    # ADC HL,rr                       ED 01pp1010           SZ5H3V0C  15 = 4,4,4,3  WZ = HL+1
+    # LD (nn),rr                      ED 01pp0011 nn nn     ........  20 = 4,4,3,3,3,3  WZ = nn+1
+    # LD rr,(nn)                      ED 01pp1011 nn nn     ........  20 = 4,4,3,3,3,3  WZ = nn+1
+    # NEG (and 7 mirrors)             ED 01xxx100           SZ5H3V1C   8 = 4,4
+    # RETN (and mirrors) / RETI       ED 01xxx101           ........  14 = 4,4,3,3  IFF1 = IFF2
+    # IM 0/1/2 (and mirrors)          ED 01xxx110           ........   8 = 4,4
+    # LD I,A / LD R,A                 ED 47 / ED 4F         ........   9 = 4,5
+    # LD A,I / LD A,R                 ED 57 / ED 5F         SZ503*0-   9 = 4,5   P/V = IFF2
+    # RRD / RLD                       ED 67 / ED 6F         SZ503P0-  18 = 4,4,3,4,3  WZ = HL+1
+    # other ED xx: NOP                ED xx                 ........   8 = 4,4
+    for rrr in range(8):
+        reg = _REG8[rrr]
+        store = "" if rrr == 6 else reg.put("v") + "\n"
+        name = "F" if rrr == 6 else reg.name
+        src.handler("ed", 0x40 | rrr << 3, f"IN {name},(C)",
+                    f"port = b << 8 | c\nv = io_read(port, t + 10) & 0xFF\n{store}"
+                    f"f = (f & 0x01) | SZ53P[v]\nwz = (port + 1) & 0xFFFF\nFLAGS_WRITTEN\nNEXT(2)\nreturn 12")
+        value = "0" if rrr == 6 else reg.get   # OUT (C),0 on NMOS (Undocumented Z80 §3.6)
+        src.handler("ed", 0x41 | rrr << 3, f"OUT (C),{'0' if rrr == 6 else reg.name}",
+                    f"port = b << 8 | c\nio_write(port, {value}, t + 10)\nwz = (port + 1) & 0xFFFF\nNEXT(2)\nreturn 12")
+    rp = [_BC, _DE, _HL, _SP]
+    for pp, pair in enumerate(rp):
+        src.handler("ed", 0x42 | pp << 4, f"SBC HL,{pair.name}",
+                    f"x = h << 8 | l\ny = {pair.get}\nv = x - y - (f & 0x01)\nwz = (x + 1) & 0xFFFF\n"
+                    f"res = v & 0xFFFF\n"
+                    f"f = ((res >> 8) & 0xA8) | (0 if res else 0x40) | (((x ^ y ^ v) >> 8) & 0x10) "
+                    f"| ((((x ^ y) & (x ^ res)) >> 13) & 0x04) | 0x02 | (1 if v < 0 else 0)\n"
+                    f"h = res >> 8\nl = res & 0xFF\nFLAGS_WRITTEN\nNEXT(2)\nreturn 15")
+        src.handler("ed", 0x4A | pp << 4, f"ADC HL,{pair.name}",
+                    f"x = h << 8 | l\ny = {pair.get}\nv = x + y + (f & 0x01)\nwz = (x + 1) & 0xFFFF\n"
+                    f"res = v & 0xFFFF\n"
+                    f"f = ((res >> 8) & 0xA8) | (0 if res else 0x40) | (((x ^ y ^ v) >> 8) & 0x10) "
+                    f"| (((~(x ^ y) & (x ^ res)) >> 13) & 0x04) | (v >> 16)\n"
+                    f"h = res >> 8\nl = res & 0xFF\nFLAGS_WRITTEN\nNEXT(2)\nreturn 15")
+        src.handler("ed", 0x43 | pp << 4, f"LD (nn),{pair.name}",
+                    f"ea = ARG16(2)\nv = {pair.get}\nWRITE(ea, v & 0xFF)\nwz = (ea + 1) & 0xFFFF\n"
+                    f"WRITE(wz, v >> 8)\nNEXT(4)\nreturn 20")
+        src.handler("ed", 0x4B | pp << 4, f"LD {pair.name},(nn)",
+                    f"ea = ARG16(2)\nv = READ(ea)\nwz = (ea + 1) & 0xFFFF\nv |= READ(wz) << 8\n"
+                    f"{pair.put('v')}\nNEXT(4)\nreturn 20")
+    for yyy in range(8):
+        src.handler("ed", 0x44 | yyy << 3, "NEG" if yyy == 0 else "NEG (mirror)",
+                    "f = SUB_FLAGS[a]\na = (-a) & 0xFF\nFLAGS_WRITTEN\nNEXT(2)\nreturn 8")
+        mnem = "RETI" if yyy == 1 else ("RETN" if yyy == 0 else "RETN (mirror)")
+        src.handler("ed", 0x45 | yyy << 3, mnem,
+                    "iff1 = iff2\nstop = -1\nPOP(v)\npc = wz = v\nreturn 14")
+        mode = (0, 0, 1, 2)[yyy & 3]
+        src.handler("ed", 0x46 | yyy << 3, f"IM {mode}" + (" (mirror)" if yyy not in (0, 2, 3) else ""),
+                    f"im = {mode}\nNEXT(2)\nreturn 8")
+    src.handler("ed", 0x47, "LD I,A", "ireg = a\nNEXT(2)\nreturn 9")
+    # LD R,A: r keeps counting upward (the Q/P/EI markers compare against it)
+    # while its low 7 bits become A's; bit 7 is stored apart.
+    src.handler("ed", 0x4F, "LD R,A", "r7 = a & 0x80\nr += 1 + ((a - r - 1) & 0x7F)\nNEXT(2)\nreturn 9")
+    src.handler("ed", 0x57, "LD A,I",
+                "a = ireg\nf = (f & 0x01) | SZ53[a] | (0x04 if iff2 else 0)\np_at = r\nFLAGS_WRITTEN\nNEXT(2)\nreturn 9")
+    src.handler("ed", 0x5F, "LD A,R",
+                "a = r7 | (r & 0x7F)\nf = (f & 0x01) | SZ53[a] | (0x04 if iff2 else 0)\np_at = r\nFLAGS_WRITTEN\nNEXT(2)\nreturn 9")
+    src.handler("ed", 0x67, "RRD",
+                "ea = h << 8 | l\nv = READ(ea)\nWRITE(ea, ((a << 4) | (v >> 4)) & 0xFF)\na = (a & 0xF0) | (v & 0x0F)\n"
+                "f = (f & 0x01) | SZ53P[a]\nwz = (ea + 1) & 0xFFFF\nFLAGS_WRITTEN\nNEXT(2)\nreturn 18")
+    src.handler("ed", 0x6F, "RLD",
+                "ea = h << 8 | l\nv = READ(ea)\nWRITE(ea, ((v << 4) | (a & 0x0F)) & 0xFF)\na = (a & 0xF0) | (v >> 4)\n"
+                "f = (f & 0x01) | SZ53P[a]\nwz = (ea + 1) & 0xFFFF\nFLAGS_WRITTEN\nNEXT(2)\nreturn 18")
+    _gen_block(src)
+    for opcode in range(256):
+        if src.tables["ed"][opcode] is None:
+            src.handler("ed", opcode, f"ED {opcode:02X} (NOP)", "NEXT(2)\nreturn 8")
+
+
+def _gen_block(src: _Source) -> None:
+    # Block transfer/search/I/O       encoding              SZ5H3PNC  T (M-cycles)       I/O at
+    # LDI / LDD                       ED 101x0000           --*0**0-  16 = 4,4,3,5
+    # LDIR / LDDR                     ED 101x1000           --*0*00-  21 = 4,4,3,5,5 repeat / 16
+    # CPI / CPD                       ED 101x0001           SZ*H**1-  16 = 4,4,3,5
+    # CPIR / CPDR                     ED 101x1001           SZ*H**1-  21 repeat / 16
+    # INI / IND                       ED 101x0010           SZ5*3*** 16 = 4,5,3,4        T 11
+    # INIR / INDR                     ED 101x1010           SZ5*3***  21 repeat / 16      T 11
+    # OUTI / OUTD                     ED 101x0011           SZ5*3***  16 = 4,5,3,4        T 14
+    # OTIR / OTDR                     ED 101x1011           SZ5*3***  21 repeat / 16      T 14
+    # Flags: "The Undocumented Z80 Documented" §4.2-4.3.  While a repeating
+    # instruction repeats, 5 and 3 come from bits 13 and 11 of PC (pointing at
+    # the ED again) and, for the I/O group, P/V and H are adjusted as the
+    # conformance data shows (the repeat's extra cycles run the B decrement
+    # again through the ALU).
+    for repeat in (False, True):
+        for step, sign, suffix in ((1, "+", "I"), (-1, "-", "D")):
+            base = 0xA0 | (0x10 if repeat else 0) | (0x08 if step < 0 else 0)
+            rname = {"I": "IR", "D": "DR"}[suffix]
+            # --- LDI/LDD/LDIR/LDDR
+            hl_step = f"v = (h << 8 | l) {sign} 1\nh = (v >> 8) & 0xFF\nl = v & 0xFF"
+            de_step = f"v = (d << 8 | e) {sign} 1\nd = (v >> 8) & 0xFF\ne = v & 0xFF"
+            body = (f"src_addr = h << 8 | l\ndst_addr = d << 8 | e\nn = READ(src_addr)\nWRITE(dst_addr, n)\n"
+                    f"{hl_step}\n{de_step}\n"
+                    f"bc = ((b << 8 | c) - 1) & 0xFFFF\nb = bc >> 8\nc = bc & 0xFF\n"
+                    f"n += a\nf = (f & 0xC1) | (0x04 if bc else 0) | (n & 0x08) | ((n << 4) & 0x20)\nFLAGS_WRITTEN\n")
+            if repeat:
+                body += ("if bc:\n    wz = (pc + 1) & 0xFFFF\n    f = (f & 0xD7) | ((pc >> 8) & 0x28)\n    return 21\n"
+                         "NEXT(2)\nreturn 16")
+            else:
+                body += "NEXT(2)\nreturn 16"
+            src.handler("ed", base, ("LD" + (rname if repeat else suffix)), body)
+            # --- CPI/CPD/CPIR/CPDR
+            body = (f"ea = h << 8 | l\nn = READ(ea)\nres = (a - n) & 0xFF\n"
+                    f"{hl_step}\nwz = (wz {sign} 1) & 0xFFFF\n"
+                    f"bc = ((b << 8 | c) - 1) & 0xFFFF\nb = bc >> 8\nc = bc & 0xFF\n"
+                    f"half = (a ^ n ^ res) & 0x10\nm = res - (half >> 4)\n"
+                    f"f = (f & 0x01) | 0x02 | (res & 0x80) | (0 if res else 0x40) | half | (0x04 if bc else 0) "
+                    f"| (m & 0x08) | ((m << 4) & 0x20)\nFLAGS_WRITTEN\n")
+            if repeat:
+                body += ("if bc and res:\n    wz = (pc + 1) & 0xFFFF\n    f = (f & 0xD7) | ((pc >> 8) & 0x28)\n"
+                         "    return 21\nNEXT(2)\nreturn 16")
+            else:
+                body += "NEXT(2)\nreturn 16"
+            src.handler("ed", base | 0x01, ("CP" + (rname if repeat else suffix)), body)
+            # --- INI/IND/INIR/INDR: k = value + (C +/- 1) (Undocumented Z80 §4.3)
+            repeat_io = ("if b:\n    f = (f & 0xD7) | ((pc >> 8) & 0x28)\n"
+                         "    if f & 0x01:\n"
+                         "        if n & 0x80:\n"
+                         "            f ^= PARITY[(b - 1) & 0x07] ^ 0x04\n"
+                         "            f = (f & 0xEF) | (0x10 if (b & 0x0F) == 0x00 else 0)\n"
+                         "        else:\n"
+                         "            f ^= PARITY[(b + 1) & 0x07] ^ 0x04\n"
+                         "            f = (f & 0xEF) | (0x10 if (b & 0x0F) == 0x0F else 0)\n"
+                         "    else:\n"
+                         "        f ^= PARITY[b & 0x07] ^ 0x04\n"
+                         "    return 21\n")
+            body = (f"port = b << 8 | c\nn = io_read(port, t + 11) & 0xFF\nwz = (port {sign} 1) & 0xFFFF\n"
+                    f"ea = h << 8 | l\nWRITE(ea, n)\n{hl_step}\nb = (b - 1) & 0xFF\n"
+                    f"k = n + ((c {sign} 1) & 0xFF)\n"
+                    f"f = SZ53[b] | ((n >> 6) & 0x02) | (0x11 if k > 0xFF else 0) | PARITY[(k & 0x07) ^ b]\n"
+                    f"FLAGS_WRITTEN\n")
+            body += (repeat_io if repeat else "") + "NEXT(2)\nreturn 16"
+            mn = ("IN" + (rname if repeat else suffix))
+            src.handler("ed", base | 0x02, mn, body)
+            # --- OUTI/OUTD/OTIR/OTDR: B is decremented before the port write; k = value + L (after the step)
+            body = (f"ea = h << 8 | l\nn = READ(ea)\nb = (b - 1) & 0xFF\nport = b << 8 | c\n"
+                    f"io_write(port, n, t + 14)\nwz = (port {sign} 1) & 0xFFFF\n{hl_step}\n"
+                    f"k = n + l\n"
+                    f"f = SZ53[b] | ((n >> 6) & 0x02) | (0x11 if k > 0xFF else 0) | PARITY[(k & 0x07) ^ b]\n"
+                    f"FLAGS_WRITTEN\n")
+            body += (repeat_io if repeat else "") + "NEXT(2)\nreturn 16"
+            mn = ("OT" + rname) if repeat else ("OUT" + suffix)
+            src.handler("ed", base | 0x03, mn, body)
+
+
+# ---------------------------------------------------------------------------
+# The factory: cells, tables, run/step/state
+# ---------------------------------------------------------------------------
+
+_CORE_HEAD = '''
+def build(bus):
+    memory = bus.memory
+    bus_read, bus_write = bus.read, bus.write
+    io_read, io_write = bus.io_read, bus.io_write
+    write_floor, hook_lo, hook_hi = bus.write_floor, bus.read_hook_lo, bus.read_hook_hi
+    # Registers after /RESET (Zilog manual: PC, I, R, IFF1/2, IM cleared;
+    # AF and SP read as FFFF on real chips)
+    a = f = 0xFF
+    b = c = d = e = h = l = 0
+    af_ = bc_ = de_ = hl_ = 0
+    ix = iy = 0
+    sp = 0xFFFF
+    pc = wz = ireg = 0
+    r = 0x100          # M1 counter; R = r7 | (r & 0x7F)
+    r7 = 0
+    im = iff1 = iff2 = 0
+    q_at = p_at = ei_at = -1   # r at the last flag write / LD A,I|R / EI
+    halted = False
+    halt_count = 0
+    t = 0
+    stop = 0
+    int_line = False
+    int_data = 0xFF
+    nmi_pending = False
+'''
+
+_CORE_TAIL = '''
+    def refresh_bus():
+        """Pick up the bus attributes (they may change between runs)."""
+        nonlocal write_floor, hook_lo, hook_hi
+        write_floor, hook_lo, hook_hi = bus.write_floor, bus.read_hook_lo, bus.read_hook_hi
+
+    def renormalise_r():
+        """Keep the M1 counter a small int; the markers move with it."""
+        nonlocal r, q_at, p_at, ei_at
+        if r > 0x10000000:
+            delta = r - (0x1000 | (r & 0x7F))
+            r -= delta
+            q_at -= delta
+            p_at -= delta
+            ei_at -= delta
+
+    def accept_interrupt():
+        """Interrupt response at an instruction boundary; returns its T-states.
+
+        NMI: 11 T = 5,3,3, PC -> 0066H, IFF1 reset, IFF2 kept.
+        INT: IFF1 = IFF2 = 0; IM 0 executes the byte on the data bus, which
+        must be an RST (13 T = 6,3,3, two wait states in the INTA M1);
+        IM 1: RST 38H, 13 T; IM 2: the vector at I:int_data, 19 T = 7,3,3,3,3
+        (Zilog manual, "Interrupt Response").  If the interrupted instruction
+        was LD A,I or LD A,R, its P/V flag reads 0 (NMOS erratum).
+        """
+        nonlocal pc, sp, wz, r, f, iff1, iff2, halted, nmi_pending, q_at
+        if p_at == r:
+            f &= 0xFB
+        halted = False
+        r += 1
+        PUSH(pc)
+        if nmi_pending:
+            nmi_pending = False
+            iff1 = 0
+            pc = wz = 0x66
+            return 11
+        iff1 = iff2 = 0
+        if im == 2:
+            vector = ireg << 8 | (int_data & 0xFF)
+            v2 = (vector + 1) & 0xFFFF
+            pc = wz = READ(vector) | READ(v2) << 8
+            return 19
+        if im == 1:
+            pc = wz = 0x38
+            return 13
+        pc = wz = int_data & 0x38      # IM 0: RST p on the data bus
+        return 13
+
+    def run(until):
+        nonlocal t, r, stop, halted
+        refresh_bus()
+        renormalise_r()
+        ops = base_ops
+        mem = memory
+        halts_at_entry = halt_count
+        while True:
+            # ---- instruction boundary
+            if nmi_pending or (int_line and iff1 and ei_at != r):
+                t += accept_interrupt()
+            if halted:
+                if halt_count != halts_at_entry:
+                    return "halt"
+                if t < until:
+                    # HALT repeats NOP M1 cycles (4 T, R counts them) and
+                    # nothing can change until the caller raises a line.
+                    cycles = (until - t + 3) >> 2
+                    t += cycles << 2
+                    r += cycles
+                return "until"
+            if t >= until:
+                return "until"
+            # one instruction only while an interrupt waits for the EI delay
+            stop = t + 1 if (int_line and iff1) else until
+            while t < stop:
+                r += 1
+                t += ops[mem[pc]]()
+
+    def step():
+        nonlocal t, r
+        refresh_bus()
+        start = t
+        if nmi_pending or (int_line and iff1 and ei_at != r):
+            t += accept_interrupt()
+        elif halted:
+            t += 4
+            r += 1
+        else:
+            r += 1
+            t += base_ops[memory[pc]]()
+        return t - start
+
+    def get_state():
+        return {
+            "pc": pc, "sp": sp, "a": a, "b": b, "c": c, "d": d, "e": e, "f": f, "h": h, "l": l,
+            "i": ireg, "r": r7 | (r & 0x7F), "ei": int(ei_at == r), "wz": wz, "ix": ix, "iy": iy,
+            "af_": af_, "bc_": bc_, "de_": de_, "hl_": hl_, "im": im,
+            "p": int(p_at == r), "q": f if q_at == r else 0, "iff1": iff1, "iff2": iff2,
+            "halted": halted, "tstates": t,
+        }
+
+    def set_state(s):
+        nonlocal pc, sp, a, b, c, d, e, f, h, l, ireg, r, r7, ei_at, wz, ix, iy
+        nonlocal af_, bc_, de_, hl_, im, p_at, q_at, iff1, iff2, halted, t
+        pc, sp, a, b, c, d, e, f, h, l = s["pc"], s["sp"], s["a"], s["b"], s["c"], s["d"], s["e"], s["f"], s["h"], s["l"]
+        ireg, wz, ix, iy = s["i"], s["wz"], s["ix"], s["iy"]
+        af_, bc_, de_, hl_ = s["af_"], s["bc_"], s["de_"], s["hl_"]
+        im, iff1, iff2, halted, t = s["im"], s["iff1"], s["iff2"], s["halted"], s["tstates"]
+        r7 = s["r"] & 0x80
+        r = 0x1000 | (s["r"] & 0x7F)
+        ei_at = r if s["ei"] else -1
+        p_at = r if s["p"] else -1
+        q_at = r if s["q"] else -1
+
+    def set_tstates(value):
+        nonlocal t
+        t = value
+
+    def get_tstates():
+        return t
+
+    def set_int_line(level):
+        nonlocal int_line, stop
+        int_line = level
+        if level:
+            stop = -1
+
+    def get_int_line():
+        return int_line
+
+    def set_int_data(value):
+        nonlocal int_data
+        int_data = value
+
+    def get_int_data():
+        return int_data
+
+    def request_nmi():
+        nonlocal nmi_pending, stop
+        nmi_pending = True
+        stop = -1
+
+    def is_halted():
+        return halted
+
+    return {
+        "run": run, "step": step, "get_state": get_state, "set_state": set_state,
+        "set_tstates": set_tstates, "get_tstates": get_tstates,
+        "set_int_line": set_int_line, "get_int_line": get_int_line,
+        "set_int_data": set_int_data, "get_int_data": get_int_data,
+        "request_nmi": request_nmi, "is_halted": is_halted,
+        "tables": {"base": base_ops, "cb": cb_ops, "ed": ed_ops, "ix": ix_ops, "iy": iy_ops,
+                   "ixcb": ixcb_ops, "iycb": iycb_ops},
+    }
+'''
+
+
+def _generate() -> tuple[str, dict[str, list[str]]]:
+    src = _Source()
+    for ctx in (_Ctx(None), _Ctx("ix"), _Ctx("iy")):
+        _gen_loads(src, ctx)
+        _gen_loads16(src, ctx)
+        _gen_alu(src, ctx)
+        _gen_incdec(src, ctx)
+        _gen_add16(src, ctx)
+        _gen_jumps(src, ctx)
+    _gen_exchanges(src)
+    _gen_rotate_acc_misc(src)
+    _gen_io_base(src)
+    _gen_prefixes(src)
+    missing = [f"{op:02X}" for op in range(256) if src.tables["base"][op] is None]
+    if missing:
+        raise AssertionError("unprefixed opcodes not generated: " + " ".join(missing))
+    _fill_passthrough(src, [])
+    _gen_cb(src)
+    _gen_xycb(src)
+    _gen_ed(src)
+    parts = [_CORE_HEAD]
+    parts.extend(src.defs)
+    mnemonics = {}
+    for table in _TABLES:
+        entries = src.tables[table]
+        lines = [f"    {table}_ops = ["]
+        for opcode, entry in enumerate(entries):
+            if entry is None:
+                raise AssertionError(f"table {table} opcode {opcode:02X} not generated")
+            lines.append(f"        {entry[0]},  # {opcode:02X} {entry[1]}")
+        lines.append("    ]")
+        parts.append("\n".join(lines))
+        mnemonics[table] = [entry[1] for entry in entries]
+    parts.append(_expand(_CORE_TAIL))
+    return "\n".join(parts) + "\n", mnemonics
+
+
+GENERATED_SOURCE, MNEMONICS = _generate()
+_namespace: dict = {
+    "SZ53": _flags.SZ53, "SZ53P": _flags.SZ53P, "PARITY": _flags.PARITY,
+    "ADD_FLAGS": _flags.ADD_FLAGS, "SUB_FLAGS": _flags.SUB_FLAGS, "CP_FLAGS": _flags.CP_FLAGS,
+    "INC_FLAGS": _flags.INC_FLAGS, "DEC_FLAGS": _flags.DEC_FLAGS,
+}
+exec(compile(GENERATED_SOURCE, "<emu.z80.cpu generated handlers>", "exec"), _namespace)
+_build: Callable = _namespace["build"]
+
+
+# ---------------------------------------------------------------------------
+# The public class
+# ---------------------------------------------------------------------------
+
+_BYTE_FIELDS = ("a", "b", "c", "d", "e", "f", "h", "l", "i", "r", "q")
+_WORD_FIELDS = ("pc", "sp", "wz", "ix", "iy", "af_", "bc_", "de_", "hl_")
+_BIT_FIELDS = ("ei", "p", "iff1", "iff2")
+STATE_FIELDS = _WORD_FIELDS[:2] + _BYTE_FIELDS[:8] + ("i", "r", "ei", "wz", "ix", "iy", "af_", "bc_",
+                                                       "de_", "hl_", "im", "p", "q", "iff1", "iff2",
+                                                       "halted", "tstates")
+
+
+def _checked(name: str, value, low: int, high: int) -> int:
+    if isinstance(value, bool):
+        value = int(value)
+    if not isinstance(value, int) or not low <= value <= high:
+        raise ValueError(f"Z80 state field {name!r}: {value!r} is out of range {low}..{high}")
+    return value
+
+
+class Z80:
+    """A Z-80 attached to ``bus`` (see emu/z80/bus.py).
+
+    tstates: T-states since construction (settable); halted: in HALT.
+    step() -> T-states of one instruction, interrupt response or HALT NOP.
+    run(until) -> 'until' | 'halt': whole instructions until tstates >= until,
+    or until a HALT instruction has been executed in this call.  If the CPU is
+    already halted when run() is called, it waits (HALT NOP cycles) for an
+    interrupt until ``until``.  Interrupts are checked at every instruction
+    boundary.
+    int_line: level of /INT; int_data: the byte read during INTA (IM 0 / IM 2);
+    nmi(): an NMI edge.
+    """
+
+    def __init__(self, bus: Bus) -> None:
+        self.bus = bus
+        core = _build(bus)
+        self._core = core
+        self.step: Callable[[], int] = core["step"]
+        self.run: Callable[[int], str] = core["run"]
+        self._get_state = core["get_state"]
+        self._set_state = core["set_state"]
+        self._get_tstates = core["get_tstates"]
+        self._set_tstates = core["set_tstates"]
+        self._set_int_line = core["set_int_line"]
+        self._get_int_line = core["get_int_line"]
+        self._set_int_data = core["set_int_data"]
+        self._get_int_data = core["get_int_data"]
+        self.nmi: Callable[[], None] = core["request_nmi"]
+        self._is_halted = core["is_halted"]
+
+    # -- state -----------------------------------------------------------
+    def get_state(self) -> dict:
+        """Registers and hidden state, SingleStepTests field names, plus
+        'halted' and 'tstates'."""
+        return self._get_state()
+
+    def set_state(self, state: dict) -> None:
+        """Set any subset of the get_state() fields (a missing one keeps its
+        value).  A 'ram' entry (SingleStepTests format) is ignored: memory
+        lives in the bus.  Raises ValueError naming an unknown or
+        out-of-range field."""
+        merged = self._get_state()
+        for name, value in state.items():
+            if name == "ram":
+                continue
+            if name in _BYTE_FIELDS:
+                merged[name] = _checked(name, value, 0, 0xFF)
+            elif name in _WORD_FIELDS:
+                merged[name] = _checked(name, value, 0, 0xFFFF)
+            elif name in _BIT_FIELDS:
+                merged[name] = _checked(name, value, 0, 1)
+            elif name == "im":
+                merged[name] = _checked(name, value, 0, 2)
+            elif name == "halted":
+                if not isinstance(value, (bool, int)) or value not in (0, 1):
+                    raise ValueError(f"Z80 state field 'halted': {value!r} is not a bool")
+                merged[name] = bool(value)
+            elif name == "tstates":
+                merged[name] = _checked(name, value, 0, 1 << 62)
+            else:
+                raise ValueError(f"Z80 state field {name!r} is unknown")
+        self._set_state(merged)
+
+    @property
+    def tstates(self) -> int:
+        return self._get_tstates()
+
+    @tstates.setter
+    def tstates(self, value: int) -> None:
+        self._set_tstates(_checked("tstates", value, 0, 1 << 62))
+
+    @property
+    def halted(self) -> bool:
+        return self._is_halted()
+
+    @halted.setter
+    def halted(self, value: bool) -> None:
+        self.set_state({"halted": value})
+
+    @property
+    def int_line(self) -> bool:
+        return self._get_int_line()
+
+    @int_line.setter
+    def int_line(self, level: bool) -> None:
+        self._set_int_line(bool(level))
+
+    @property
+    def int_data(self) -> int:
+        return self._get_int_data()
+
+    @int_data.setter
+    def int_data(self, value: int) -> None:
+        self._set_int_data(_checked("int_data", value, 0, 0xFF))
+
+    def __getattr__(self, name: str):
+        # Convenience register access: cpu.pc, cpu.a ... (read-only views).
+        if name in STATE_FIELDS:
+            return self._get_state()[name]
+        raise AttributeError(name)

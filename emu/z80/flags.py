@@ -1,0 +1,70 @@
+"""Z-80 flag bits and the precomputed flag tables the core indexes.
+
+F = S Z 5 H 3 P/V N C (bit 7 .. bit 0).  Bits 5 and 3 are the undocumented
+"YF"/"XF" copies described in "The Undocumented Z80 Documented" (Sean Young,
+section 4.1): for most instructions they are bits 5 and 3 of the result.
+
+Tables (all plain lists of ints, built once at import):
+
+  SZ53[v]      S, Z, 5, 3 of the 8-bit value v
+  SZ53P[v]     the same plus P/V = even parity of v (logical ops, rotates, IN)
+  PARITY[v]    just the P/V bit for v
+  ADD_FLAGS[carry << 16 | a << 8 | n]   flags of A + n + carry  (ADD, ADC)
+  SUB_FLAGS[carry << 16 | a << 8 | n]   flags of A - n - carry  (SUB, SBC, NEG)
+  CP_FLAGS[a << 8 | n]   flags of CP n: SUB_FLAGS but 5 and 3 come from the
+                         operand n, not the result (Undocumented Z80 §4.1)
+  INC_FLAGS[v] / DEC_FLAGS[v]  flags (C excluded) of INC/DEC giving result v
+"""
+
+from __future__ import annotations
+
+S_FLAG = 0x80   # sign: bit 7 of the result
+Z_FLAG = 0x40   # zero
+Y_FLAG = 0x20   # undocumented bit 5
+H_FLAG = 0x10   # half carry (carry out of bit 3 / borrow into bit 4)
+X_FLAG = 0x08   # undocumented bit 3
+PV_FLAG = 0x04  # parity or overflow
+N_FLAG = 0x02   # last operation was a subtraction
+C_FLAG = 0x01   # carry
+XY_FLAGS = Y_FLAG | X_FLAG
+
+
+def _sz53(value: int) -> int:
+    return (value & (S_FLAG | Y_FLAG | X_FLAG)) | (Z_FLAG if value == 0 else 0)
+
+
+SZ53 = [_sz53(v) for v in range(256)]
+PARITY = [0 if bin(v).count("1") & 1 else PV_FLAG for v in range(256)]
+SZ53P = [SZ53[v] | PARITY[v] for v in range(256)]
+
+
+def _add_flags(a: int, n: int, carry: int) -> int:
+    total = a + n + carry
+    result = total & 0xFF
+    return (SZ53[result]                                  # S Z 5 . 3 . . .
+            | ((a ^ n ^ result) & H_FLAG)                  # . . . H . . . .
+            | ((~(a ^ n) & (a ^ result) & 0x80) >> 5)      # . . . . . V . .
+            | (total >> 8))                                # . . . . . . . C
+
+
+def _sub_flags(a: int, n: int, carry: int) -> int:
+    total = a - n - carry
+    result = total & 0xFF
+    return (SZ53[result]                                  # S Z 5 . 3 . . .
+            | ((a ^ n ^ result) & H_FLAG)                  # . . . H . . . .
+            | (((a ^ n) & (a ^ result) & 0x80) >> 5)       # . . . . . V . .
+            | N_FLAG                                       # . . . . . . N .
+            | (1 if total < 0 else 0))                     # . . . . . . . C
+
+
+ADD_FLAGS = [_add_flags(a, n, carry) for carry in (0, 1) for a in range(256) for n in range(256)]
+SUB_FLAGS = [_sub_flags(a, n, carry) for carry in (0, 1) for a in range(256) for n in range(256)]
+CP_FLAGS = [(SUB_FLAGS[a << 8 | n] & ~XY_FLAGS) | (n & XY_FLAGS)
+            for a in range(256) for n in range(256)]
+
+# INC r: H when the low nibble wrapped to 0, V when 7F -> 80; N reset.
+INC_FLAGS = [SZ53[v] | (H_FLAG if v & 0x0F == 0 else 0) | (PV_FLAG if v == 0x80 else 0)
+             for v in range(256)]
+# DEC r: H when the low nibble wrapped to F, V when 80 -> 7F; N set.
+DEC_FLAGS = [SZ53[v] | (H_FLAG if v & 0x0F == 0x0F else 0) | (PV_FLAG if v == 0x7F else 0) | N_FLAG
+             for v in range(256)]
