@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from peripherals import kinematics as kin
@@ -75,6 +75,11 @@ def test_forward_solution_in_mm():
 def test_backward_solution_inverts_forward(t1, t2, bend, pitch, roll):
     t3 = t2 + bend
     tip = kin.forward_solution(t1, t2, t3, pitch - roll, pitch + roll)
+    # Table 10 lines 180-200: the end point must be in front of the base pivot
+    assume(math.hypot(tip.x, tip.y) > 2.25 and tip.x > 0)
+    rr = 7.0 * math.cos(math.radians(t2)) + 7.0 * math.cos(math.radians(t3)) \
+        + 3.8 * math.cos(math.radians(pitch))
+    assume(rr > 2.25)
     back = kin.backward_solution(*tip)
     for got, want in zip(back, (t1, t2, t3, pitch - roll, pitch + roll)):
         assert got == pytest.approx(want, abs=1e-6)
