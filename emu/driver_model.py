@@ -642,3 +642,63 @@ def latch_schedule(steps: Sequence[int], cont: int, *,
         now += delay_loop_tstates(cont) + _t("pass_tail")
     now += _t("pass_test") + _taken(RET_Z)     # the final ST5 test and RET Z
     return Schedule(events, now, run)
+
+
+# --------------------------------------------------------------------------
+# Helpers for `mm5 timing` and docs/timing.md (issue 6, item 8)
+# --------------------------------------------------------------------------
+
+def equal_steps_vector(motors_stepping: int, steps: int) -> list[int]:
+    """A step vector in which ``motors_stepping`` motors (0, 1, ...) make the
+    same number of steps, so exactly that many step on every pass."""
+    if not 1 <= motors_stepping <= MOTORS:
+        raise UserError(f"motors_stepping: {motors_stepping} is not 1..{MOTORS}")
+    return [steps] * motors_stepping + [0] * (MOTORS - motors_stepping)
+
+
+def step_intervals(events: Sequence[LatchEvent], motor: int) -> list[int]:
+    """T-states between one motor's consecutive latch writes."""
+    times = [e.tstate for e in events if e.motor == motor]
+    return [b - a for a, b in zip(times, times[1:])]
+
+
+@dataclass(frozen=True)
+class PredictedPeriod:
+    delay: int | None          # ARMBASIC D (None when CONT was given)
+    cont: int
+    motors_stepping: int
+    tstates: int               # T_pass = 1367 + 151 s + 26 K
+    ms: float
+    manual_ms: float | None    # 1.2 + 0.03 D (VII-A), None without D
+    steps_per_second: float
+
+
+def predicted_period(cont: int, motors_stepping: int,
+                     delay: int | None = None) -> PredictedPeriod:
+    """The static model's pass period, beside the manual's claim."""
+    tstates = pass_tstates(cont, motors_stepping)
+    ms = tstates / CLOCK_HZ * 1000.0
+    return PredictedPeriod(delay, cont, motors_stepping, tstates, ms,
+                           None if delay is None else manual_delay_ms(delay),
+                           1000.0 / ms)
+
+
+def timing_table(delays: Sequence[int],
+                 motor_counts: Sequence[int] = range(1, MOTORS + 1)) -> list[PredictedPeriod]:
+    """Predicted periods for a sweep of D (CONT by :func:`cont_for_delay`)."""
+    return [predicted_period(cont_for_delay(d), s, d)
+            for d in delays for s in motor_counts]
+
+
+def linear_fit(xs: Sequence[float], ys: Sequence[float]) -> tuple[float, float]:
+    """Least-squares line y = intercept + slope x (no numpy needed)."""
+    if len(xs) != len(ys) or len(xs) < 2:
+        raise ValueError("linear_fit needs two or more (x, y) pairs")
+    n = len(xs)
+    mean_x = sum(xs) / n
+    mean_y = sum(ys) / n
+    sxx = sum((x - mean_x) ** 2 for x in xs)
+    if sxx == 0:
+        raise ValueError("linear_fit needs at least two different x values")
+    slope = sum((x - mean_x) * (y - mean_y) for x, y in zip(xs, ys)) / sxx
+    return mean_y - slope * mean_x, slope

@@ -501,3 +501,39 @@ def test_isa_decode_of_the_listing_object_bytes():
     for block in dm.BLOCKS.values():
         total = sum(isa.decode(memory, i.addr).tstates for i in block.instructions)
         assert total == block.tstates, f"block {block.name} (lines {block.lines})"
+
+
+# ------------------------------------------------- helpers for mm5 timing
+
+@pytest.mark.parametrize("motors", range(1, 7))
+def test_schedule_intervals_equal_the_period_formula(motors):
+    # The schedule walks the blocks pass by pass; the formula adds them up
+    # once: with s equal counts every pass has s steppers.
+    cont = 37
+    sched = dm.latch_schedule(dm.equal_steps_vector(motors, 9), cont)
+    for motor in range(motors):
+        intervals = dm.step_intervals(sched.events, motor)
+        assert intervals == [1367 + 151 * motors + 26 * cont] * 8, f"motor {motor}"
+    for motor in range(motors, 6):
+        assert dm.step_intervals(sched.events, motor) == []
+
+
+def test_rule_reproduces_the_manual_line():
+    # Fitting the one-motor periods of the D -> CONT rule over D = 0..300
+    # must give back VII-A's 1.2 ms + 0.03 ms per unit of D.
+    rows = dm.timing_table(range(0, 301), motor_counts=[1])
+    intercept, slope = dm.linear_fit([r.delay for r in rows], [r.ms for r in rows])
+    assert abs(intercept - 1.2) < 0.005, intercept
+    assert abs(slope - 0.03) < 0.00005, slope
+    six = dm.timing_table(range(0, 301), motor_counts=[6])
+    intercept6, slope6 = dm.linear_fit([r.delay for r in six], [r.ms for r in six])
+    assert abs(intercept6 - intercept - 5 * 151 / dm.CLOCK_HZ * 1000) < 1e-9
+    assert abs(slope6 - slope) < 1e-12
+
+
+def test_linear_fit_rejects_degenerate_input():
+    with pytest.raises(ValueError):
+        dm.linear_fit([1], [2])
+    with pytest.raises(ValueError):
+        dm.linear_fit([1, 1], [2, 3])
+    assert dm.linear_fit([0, 1, 2], [1, 3, 5]) == (1.0, 2.0)
