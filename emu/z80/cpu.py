@@ -552,14 +552,15 @@ def _fill_passthrough(src: _Source, base_defs_names: list) -> None:
     """DD/FD followed by an opcode that does not involve HL: the prefix costs
     4 T and the unprefixed instruction runs (Undocumented Z80 §3.5).  The
     prefix's 4 T are added to t around the call so that a port access inside
-    gets its absolute T-state right."""
+    gets its absolute T-state right.  The prefix leaves the Q latch alone
+    (conformance data: DD 37 / DD 3F see the Q of the instruction before)."""
     for xy in ("ix", "iy"):
         pre = "DD" if xy == "ix" else "FD"
         for opcode in range(256):
             if src.tables[xy][opcode] is None:
                 name, mnem = src.tables["base"][opcode]
                 src.handler(xy, opcode, f"{pre} {mnem} (prefix ignored)",
-                            f"NEXT(1)\nt += 4\nn = {name}()\nt -= 4\nreturn n + 4")
+                            f"if q_at == r - 2: q_at = r - 1\nNEXT(1)\nt += 4\nn = {name}()\nt -= 4\nreturn n + 4")
 
 
 # ---------------------------------------------------------------------------
@@ -778,7 +779,7 @@ def _gen_block(src: _Source) -> None:
                 body += "NEXT(2)\nreturn 16"
             src.handler("ed", base | 0x01, ("CP" + (rname if repeat else suffix)), body)
             # --- INI/IND/INIR/INDR: k = value + (C +/- 1) (Undocumented Z80 §4.3)
-            repeat_io = ("if b:\n    f = (f & 0xD7) | ((pc >> 8) & 0x28)\n"
+            repeat_io = ("if b:\n    wz = (pc + 1) & 0xFFFF\n    f = (f & 0xD7) | ((pc >> 8) & 0x28)\n"
                          "    if f & 0x01:\n"
                          "        if n & 0x80:\n"
                          "            f ^= PARITY[(b - 1) & 0x07] ^ 0x04\n"
