@@ -428,7 +428,7 @@ class MiniMoverArm:
                                       / kin.HAND_STEPS_PER_INCH)
             out["grip_spring_steps"] = np.maximum(self._object_steps - g, 0.0)
             out["grip_switch_closed"] = g <= self._object_steps + _EPS
-            out["seconds"] = out["tstate"] / float(self.clock_hz)
+            out["seconds"] = self._seconds(out["tstate"])
         self._events_cache = out
         return out
 
@@ -439,7 +439,7 @@ class MiniMoverArm:
         if self._latch_log:
             raw = np.array(self._latch_log, dtype=np.int64)
             out["tstate"], out["motor"], out["energised"] = raw.T
-            out["seconds"] = out["tstate"] / float(self.clock_hz)
+            out["seconds"] = self._seconds(out["tstate"])
         return out
 
     def write_events_csv(self, path) -> None:
@@ -463,6 +463,10 @@ class MiniMoverArm:
             raise ValueError(f"tstate {tstate} is earlier than the previous write "
                              f"at {self._last_tstate}")
         self._last_tstate = int(tstate)
+
+    def _seconds(self, tstates: np.ndarray) -> np.ndarray:
+        # tstates * den / num: one rounding, the nearest double to the exact time
+        return (tstates * self.clock_hz.denominator) / self.clock_hz.numerator
 
     def _rate(self, motor: int, sign: int) -> int:
         if motor == HAND:
