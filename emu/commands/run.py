@@ -152,11 +152,11 @@ def card_lines(card_state: dict) -> list[str]:
     where = (f"J1 {card_state['jumper']}" if card_state["jumper"] else "rewired")
     ports = card_state["ports"]
     head = f"card at {card_state['base']:02X}H ({where}, ports {ports[0]}-{ports[-1]}):"
-    latches = " ".join(f"{name}={value:X}H" for name, value in card_state["motor_latches"].items())
+    latches = " ".join(f"{name}={value:02X}H" for name, value in card_state["motor_latches"].items())
     windings = "; ".join(f"{name} {winding_list(mask)}"
                          for name, mask in card_state["windings_energised"].items())
     grip = "closed" if card_state["grip_switch_closed"] else "open"
-    lines = [head, f"  latches {latches} aux-out={card_state['aux_output']:X}H",
+    lines = [head, f"  latches {latches} aux-out={card_state['aux_output']:02X}H",
              f"  windings on: {windings}", f"  grip switch {grip}"]
     for anomaly in card_state["anomalies"][:5]:
         lines.append(f"  T={anomaly['tstate']}: {anomaly['description']}")

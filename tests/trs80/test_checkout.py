@@ -1,0 +1,35 @@
+"""``mm5 checkout``: Section II-C on the emulated Model I, with the manual's numbers."""
+
+from emu.cli import main
+from emu.commands.checkout import run_checkout
+
+
+def test_arm_1_passes_with_the_manuals_numbers(capsys):
+    assert main(["checkout"]) == 0
+    out = capsys.readouterr().out
+    assert "FOR I=152 TO 157: OUT I,10: NEXT I" in out
+    assert "FOR I=152 TO 157: OUT I,0: NEXT I" in out
+    assert "PRINT INP(159)" in out
+    assert "      15    (the manual expects 15)" in out
+    assert "      143    (the manual expects 143)" in out
+    assert out.count("windings 2 and 4 on  -> locked") == 6     # 10 = 0AH: D1 and D3
+    assert "check-out passed" in out
+
+
+def test_arm_2_uses_184_to_191(capsys):
+    assert main(["checkout", "--arm", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "FOR I=184 TO 189: OUT I,10: NEXT I" in out and "PRINT INP(191)" in out
+
+
+def test_wrong_jumper_fails_and_says_why(capsys):
+    assert main(["checkout", "--arm", "2", "--card", "1"]) == 1
+    out = capsys.readouterr().out
+    assert "255    (the manual expects 15)" in out
+    assert "184, 185, 186, 187, 188, 189" in out and "check-out FAILED" in out
+
+
+def test_result_steps():
+    result = run_checkout(1)
+    assert [step.number for step in result.steps] == [3, 4, 5, 6, 7, 8]
+    assert result.passed and result.unclaimed_writes == []
