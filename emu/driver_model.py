@@ -702,3 +702,77 @@ def linear_fit(xs: Sequence[float], ys: Sequence[float]) -> tuple[float, float]:
         raise ValueError("linear_fit needs at least two different x values")
     slope = sum((x - mean_x) * (y - mean_y) for x, y in zip(xs, ys)) / sxx
     return mean_y - slope * mean_x, slope
+
+
+# --------------------------------------------------------------------------
+# Figures for docs/driver.md (matplotlib imported lazily; files written whole)
+# --------------------------------------------------------------------------
+
+def _save_figure(fig, path) -> None:
+    import os
+    import tempfile
+    from pathlib import Path
+
+    target = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=target.name + ".",
+                               suffix=".tmp.png")
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=110, format="png", metadata={"Software": None})
+        os.chmod(tmp, 0o644)   # mkstemp makes it 0600
+        os.replace(tmp, target)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def plot_step_timing(schedule: Schedule, path, title: str = "") -> None:
+    """A step timing diagram in the style of Figure 29: one row per motor
+    that steps, a tick at each latch write, time in ms from STEP."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = ("base", "shoulder", "elbow", "wrist R", "wrist L", "hand")
+    moving = sorted({e.motor for e in schedule.events})
+    fig, ax = plt.subplots(figsize=(9, 1.0 + 0.7 * max(1, len(moving))))
+    for row, motor in enumerate(moving):
+        times = [e.tstate / CLOCK_HZ * 1000.0 for e in schedule.events
+                 if e.motor == motor]
+        ax.vlines(times, row + 0.1, row + 0.8)
+    ax.set_yticks([row + 0.45 for row in range(len(moving))])
+    ax.set_yticklabels([names[m] for m in moving])
+    ax.set_xlabel("ms after the first T-state of STEP (static model)")
+    ax.set_ylim(-0.2, len(moving))
+    if title:
+        ax.set_title(title)
+    fig.tight_layout()
+    _save_figure(fig, path)
+    plt.close(fig)
+
+
+def plot_period_vs_delay(path, delays: Sequence[int] = range(0, 201)) -> None:
+    """Pass period against D for 1..6 motors stepping, beside 1.2 + 0.03 D."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax, diff) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    ds = list(delays)
+    ax.plot(ds, [manual_delay_ms(d) for d in ds], "k--", label="VII-A: 1.2 + 0.03 D ms")
+    diff.axhline(0.0, color="k", linestyle="--")
+    for s in range(1, MOTORS + 1):
+        periods = [step_period_ms(cont_for_delay(d), s) for d in ds]
+        label = f"{s} motor{'s' if s > 1 else ''} stepping per pass"
+        ax.plot(ds, periods, label=label)
+        diff.plot(ds, [1000.0 * (p - manual_delay_ms(d)) for p, d in zip(periods, ds)],
+                  label=label)
+    ax.set_ylabel("pass period, ms")
+    ax.legend(fontsize="small")
+    ax.grid(True, alpha=0.3)
+    diff.set_xlabel("D (CONT = round((T(D) - 1518) / 26))")
+    diff.set_ylabel("period - (1.2 + 0.03 D) ms, us")
+    diff.grid(True, alpha=0.3)
+    fig.tight_layout()
+    _save_figure(fig, path)
+    plt.close(fig)

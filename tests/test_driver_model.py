@@ -537,3 +537,15 @@ def test_linear_fit_rejects_degenerate_input():
     with pytest.raises(ValueError):
         dm.linear_fit([1, 1], [2, 3])
     assert dm.linear_fit([0, 1, 2], [1, 3, 5]) == (1.0, 2.0)
+
+
+def test_figures_are_written_whole(tmp_path):
+    pytest.importorskip("matplotlib")
+    sched = dm.latch_schedule([21, 3, 0, 0, 0, 0], dm.cont_for_delay(50))
+    target = tmp_path / "fig29.png"
+    dm.plot_step_timing(sched, target, "Figure 29")
+    dm.plot_period_vs_delay(tmp_path / "period.png", delays=range(0, 21))
+    for name in ("fig29.png", "period.png"):
+        assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fig29.png", "period.png"], \
+        "a temporary file was left behind"
