@@ -398,6 +398,25 @@ class MiniMoverArm:
                  "indeterminate": self.indeterminate_events[m]}
                 for m in range(MOTOR_COUNT)]
 
+    def state(self) -> dict:
+        """A JSON-ready summary: per-motor counters, joint angles, wrist pitch
+        and roll, hand, grip switch, fingertip in inches and mm."""
+        angles = self.joint_angles_deg()
+        tip, tip_mm = self.fingertip(), self.fingertip(mm=True)
+        return {
+            "load": self.load,
+            "motors": self.motor_summary(),
+            "energised": list(self._energised),
+            "joint_angles_deg": {f"theta{j + 1}": angles[j] for j in range(5)},
+            "pitch_deg": self.pitch_deg,
+            "roll_deg": self.roll_deg,
+            "hand_opening_in": self.hand_opening_in,
+            "grip_spring_steps": self.grip_spring_steps,
+            "grip_switch_closed": self.grip_switch_closed,
+            "fingertip_in": {"x": tip.x, "y": tip.y, "z": tip.z},
+            "fingertip_mm": {"x": tip_mm.x, "y": tip_mm.y, "z": tip_mm.z},
+        }
+
     # ------------------------------------------------------------ the record
 
     @property

@@ -3,6 +3,7 @@ switch and spring (IV-C), the elbow-to-hand coupling, the default pose."""
 
 from __future__ import annotations
 
+import json
 import math
 from fractions import Fraction
 
@@ -235,6 +236,9 @@ def test_default_pose_is_table13_initialisation_point():
     assert arm.fingertip(mm=True).x == pytest.approx(127.0)
     assert not arm.grip_switch_closed
     assert all(m == 0 for m in arm.energised)          # starts free
+    state = json.loads(json.dumps(arm.state()))
+    assert state["fingertip_in"]["x"] == pytest.approx(5.0)
+    assert state["grip_switch_closed"] is False
 
 
 def test_fingertip_follows_the_joints():

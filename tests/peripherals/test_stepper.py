@@ -223,3 +223,40 @@ def test_hand_closes_to_contact_at_no_load_rate_and_squeezes_at_load_rate():
     # opening (relaxing the spring) is back at the no-load rate
     arm.on_latch(HAND, PHASE_SEQUENCE[-3], fast + slow + fast)
     assert arm.positions[HAND] == -2
+
+
+# ------------------------------------------------------------------ property
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+MASKS = st.sampled_from((0,) + PHASE_SEQUENCE)
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.lists(MASKS, max_size=60), st.integers(0, 7))
+def test_random_slow_writes_match_an_independent_phase_model(masks, start):
+    """Slow writes, far from the stops: the position is the sum of the
+    shorter-way moves between successive energised states (4 away: none),
+    worked out here from Table 16 positions by plain modular arithmetic."""
+    arm = MiniMoverArm(pose=MID_POSE, initial_phase_index=start)
+    rotor, pos, indeterminate = start, 0, 0
+    for i, mask in enumerate(masks):
+        arm.on_latch(ELBOW, mask, i * SLOW)
+        if mask == 0:
+            continue
+        target = PHASE_SEQUENCE.index(mask)
+        forward = (target - rotor) % 8
+        if forward == 4:
+            indeterminate += 1
+        elif forward < 4:
+            pos += forward
+        else:
+            pos -= 8 - forward
+        rotor = target
+    assert arm.positions[ELBOW] == pos
+    assert arm.rotor_states[ELBOW] == rotor
+    assert arm.indeterminate_events[ELBOW] == indeterminate
+    assert arm.steps_made[ELBOW] == sum(abs(int(m)) for m in arm.step_events["moved"])
+    json_ready = arm.state()
+    assert json_ready["motors"][ELBOW]["position"] == pos
