@@ -25,6 +25,8 @@ LOCK_PATTERN = 10           # II-C step (3): OUT I,10
 FREE_PATTERN = 0            # II-C step (5): OUT I,0
 HAND_OPEN_READS = 15        # II-C step (7)
 GRIP_CLOSED_READS = 143     # II-C step (8)
+HAND_OPEN_HALF_STEPS = 309  # II-C (7): open the hand about an inch more (309 steps/in, VIII-E)
+HAND_CLOSE_LIMIT = 3000     # more half-steps than the hand's whole 0-3 in travel (Table 2)
 STEP_BUDGET = 10_000        # T-states allowed per program (each takes well under 200)
 
 
@@ -74,13 +76,18 @@ class CheckoutResult:
 
 def run_checkout(arm: int = 1, card_base: int | None = None) -> CheckoutResult:
     """Run II-C steps (3)-(8) for ``arm`` (1: 152-159, 2: 184-191) on a card at
-    ``card_base`` (default: the card jumpered for that arm)."""
+    ``card_base`` (default: the card jumpered for that arm), with the arm model
+    (peripherals.arm.MiniMoverArm) on the card: the "manual" parts of II-C --
+    trying the drive gears, opening and closing the hand by turning its gear --
+    are the arm model's ``back_drive``, which a motor holding torque refuses."""
     from emu.trs80.model1 import Model1
+    from peripherals.arm import HAND, MiniMoverArm
     from peripherals.minimover_card import (ARM_JUMPERS, JUMPER_BASES, MOTOR_NAMES,
                                             MiniMoverCard, winding_list)
 
     first_port = JUMPER_BASES[ARM_JUMPERS[arm]]
-    card = MiniMoverCard(first_port if card_base is None else card_base)
+    model = MiniMoverArm()
+    card = MiniMoverCard(first_port if card_base is None else card_base, arm=model)
     machine = Model1(ram_kb=16)
     machine.attach_card(card)
 
@@ -88,6 +95,26 @@ def run_checkout(arm: int = 1, card_base: int | None = None) -> CheckoutResult:
         machine.load(PROGRAM_ORG, code)
         machine.set_entry(PROGRAM_ORG)
         machine.run(STEP_BUDGET)
+
+    def turn_by_hand(motor: int, half_steps: int) -> int | None:
+        """Turn a drive gear by hand: half-steps moved, or None if it resists (locked)."""
+        try:
+            return model.back_drive(motor, half_steps, machine.cpu.tstates)
+        except ValueError:
+            return None
+
+    def gear_turns(motor: int) -> bool:
+        """II-C (4)/(6): try the gear one half-step each way and put it back."""
+        moved = turn_by_hand(motor, 1)
+        if moved is None:
+            return False
+        if moved:
+            turn_by_hand(motor, -moved)
+            return True
+        back = turn_by_hand(motor, -1)          # at an end stop: try the other way
+        if back:
+            turn_by_hand(motor, -back)
+        return bool(back)
 
     last = first_port + 5
     steps = []
@@ -97,27 +124,44 @@ def run_checkout(arm: int = 1, card_base: int | None = None) -> CheckoutResult:
     for motor, name in enumerate(MOTOR_NAMES):
         on = card.energised(motor)
         details.append(f"{name:<12} latch {card.motor_latches[motor]:02X}H  windings "
-                       f"{winding_list(on)} on  -> {'locked' if on else 'FREE'}")
+                       f"{winding_list(on)} on")
     steps.append(CheckoutStep(3, f"FOR I={first_port} TO {last}: OUT I,{LOCK_PATTERN}: NEXT I",
                               True, details))
-    locked = all(not card.motor_free(motor) for motor in range(len(MOTOR_NAMES)))
-    steps.append(CheckoutStep(4, "the six drive gears are locked and resist turning", locked))
+    turning = [name for motor, name in enumerate(MOTOR_NAMES) if gear_turns(motor)]
+    steps.append(CheckoutStep(4, "the six drive gears are locked and resist turning",
+                              not turning,
+                              [f"turns freely: {', '.join(turning)}"] if turning else []))
 
     run_program(out_loop_program(first_port, FREE_PATTERN))
     steps.append(CheckoutStep(5, f"FOR I={first_port} TO {last}: OUT I,0: NEXT I", True))
-    free = all(card.motor_free(motor) for motor in range(len(MOTOR_NAMES)))
-    steps.append(CheckoutStep(6, "the six drive gears are free to turn again", free,
-                              [] if free else ["some windings are still on"]))
+    stuck = [name for motor, name in enumerate(MOTOR_NAMES) if not gear_turns(motor)]
+    steps.append(CheckoutStep(6, "the six drive gears are free to turn again", not stuck,
+                              [f"resists turning: {', '.join(stuck)}"] if stuck else []))
 
-    for number, closed, expected, action in (
-            (7, False, HAND_OPEN_READS, "hand opened by turning its drive gear"),
-            (8, True, GRIP_CLOSED_READS, "hand closed until the grip switch clicks")):
-        card.grip_switch = closed
-        run_program(in_program(first_port + 7))
-        value = machine.memory.memory[RESULT_ADDR]
-        steps.append(CheckoutStep(number, f"{action}; PRINT INP({first_port + 7})",
-                                  value == expected,
-                                  [f"{value}    (the manual expects {expected})"]))
+    # (7) open the hand by turning its gear (positive hand steps open it).
+    opened = turn_by_hand(HAND, HAND_OPEN_HALF_STEPS) or 0
+    run_program(in_program(first_port + 7))
+    value = machine.memory.memory[RESULT_ADDR]
+    steps.append(CheckoutStep(
+        7, f"hand opened by turning its drive gear; PRINT INP({first_port + 7})",
+        value == HAND_OPEN_READS,
+        [f"{value}    (the manual expects {HAND_OPEN_READS}; hand {model.hand_opening_in:.2f} in "
+         f"open after {opened} half-steps by hand)"]))
+
+    # (8) close it by hand until the grip switch clicks.
+    closing = 0
+    while not model.grip_switch_closed and closing < HAND_CLOSE_LIMIT:
+        if not turn_by_hand(HAND, -1):
+            break
+        closing += 1
+    run_program(in_program(first_port + 7))
+    value = machine.memory.memory[RESULT_ADDR]
+    click = "click" if model.grip_switch_closed else "no click"
+    steps.append(CheckoutStep(
+        8, f"hand closed until the grip switch clicks; PRINT INP({first_port + 7})",
+        value == GRIP_CLOSED_READS,
+        [f"{value}    (the manual expects {GRIP_CLOSED_READS}; {click} after {closing} "
+         "half-steps by hand)"]))
     return CheckoutResult(arm, first_port, card.base, steps, machine.cpu.tstates,
                           list(machine.unclaimed_writes))
 

@@ -1,5 +1,7 @@
 """``mm5 checkout``: Section II-C on the emulated Model I, with the manual's numbers."""
 
+import pytest
+
 from emu.cli import main
 from emu.commands.checkout import run_checkout
 
@@ -10,9 +12,13 @@ def test_arm_1_passes_with_the_manuals_numbers(capsys):
     assert "FOR I=152 TO 157: OUT I,10: NEXT I" in out
     assert "FOR I=152 TO 157: OUT I,0: NEXT I" in out
     assert "PRINT INP(159)" in out
-    assert "      15    (the manual expects 15)" in out
-    assert "      143    (the manual expects 143)" in out
-    assert out.count("windings 2 and 4 on  -> locked") == 6     # 10 = 0AH: D1 and D3
+    assert "      15    (the manual expects 15;" in out
+    assert "      143    (the manual expects 143;" in out
+    assert out.count("latch 0AH  windings 2 and 4 on") == 6     # 10 = 0AH: D1 and D3
+    assert "(4) the six drive gears are locked and resist turning  OK" in out
+    assert "(6) the six drive gears are free to turn again  OK" in out
+    # The hand, opened to 2 in, closes on itself after 2 x 309 half-steps (VIII-E: 309 per inch).
+    assert "click after 618 half-steps by hand" in out
     assert "check-out passed" in out
 
 
@@ -25,11 +31,26 @@ def test_arm_2_uses_184_to_191(capsys):
 def test_wrong_jumper_fails_and_says_why(capsys):
     assert main(["checkout", "--arm", "2", "--card", "1"]) == 1
     out = capsys.readouterr().out
-    assert "255    (the manual expects 15)" in out
+    assert "255    (the manual expects 15;" in out
     assert "184, 185, 186, 187, 188, 189" in out and "check-out FAILED" in out
+    assert "turns freely: base, shoulder, elbow, wrist right, wrist left, hand" in out
 
 
 def test_result_steps():
     result = run_checkout(1)
     assert [step.number for step in result.steps] == [3, 4, 5, 6, 7, 8]
     assert result.passed and result.unclaimed_writes == []
+
+
+def test_hand_assembled_programs_match_the_assembler():
+    """The hand-assembled bytes agree with tools.assemble on the same mnemonics."""
+    assemble = pytest.importorskip("tools.assemble")
+    from emu.commands.checkout import in_program, out_loop_program
+
+    loop = assemble.assemble_source(
+        "        LD C,98H\n        LD B,6\n        LD A,10\n"
+        "LOOP:   OUT (C),A\n        INC C\n        DJNZ LOOP\n        HALT\n", org=0x4200)
+    assert loop.flat_image() == out_loop_program(0x98, 10)
+    read = assemble.assemble_source(
+        "        IN A,(0BFH)\n        LD (4300H),A\n        HALT\n", org=0x4200)
+    assert read.flat_image() == in_program(0xBF)
