@@ -69,7 +69,9 @@ def _expand(body: str) -> str:
     Line macros (must stand alone on a line):
       WRITE(addr, value)  memory write honouring bus.write_floor (addr: a name)
       PUSH(expr)          push a 16-bit value: SP-1 <- high byte, SP-2 <- low byte
+      PUSH2(high, low)    the same from two byte expressions
       POP(name)           pop a 16-bit value into name
+      POP2(high, low)     pop into two byte names
     Expression macros:
       READ(addr)    data read honouring the bus read hooks (addr: a name)
       ARG(n)        the byte at PC+n (operand fetch, never hooked)
@@ -91,20 +93,40 @@ def _expand(body: str) -> str:
         m = re.fullmatch(r"PUSH\((.+)\)", stripped)
         if m:
             out.append(f"{indent}pushed = {m.group(1)}")
-            out.append(f"{indent}sp = (sp - 1) & 0xFFFF")
-            out.append(f"{indent}if sp >= write_floor: memory[sp] = pushed >> 8")
-            out.append(f"{indent}else: bus_write(sp, pushed >> 8)")
-            out.append(f"{indent}sp = (sp - 1) & 0xFFFF")
-            out.append(f"{indent}if sp >= write_floor: memory[sp] = pushed & 0xFF")
-            out.append(f"{indent}else: bus_write(sp, pushed & 0xFF)")
+            stripped = "PUSH2(pushed >> 8, pushed & 0xFF)"
+        m = re.fullmatch(r"PUSH2\((.+), (.+)\)", stripped)
+        if m:
+            # fast path: both bytes at or above write_floor, no wrap at FFFFh
+            high, low = m.groups()
+            out.append(f"{indent}sp = (sp - 2) & 0xFFFF")
+            out.append(f"{indent}if write_floor <= sp < 0xFFFF:")
+            out.append(f"{indent}    memory[sp + 1] = {high}")
+            out.append(f"{indent}    memory[sp] = {low}")
+            out.append(f"{indent}else:")
+            out.append(f"{indent}    s1 = (sp + 1) & 0xFFFF")
+            out.append(f"{indent}    if s1 >= write_floor: memory[s1] = {high}")
+            out.append(f"{indent}    else: bus_write(s1, {high})")
+            out.append(f"{indent}    if sp >= write_floor: memory[sp] = {low}")
+            out.append(f"{indent}    else: bus_write(sp, {low})")
             continue
         m = re.fullmatch(r"POP\((\w+)\)", stripped)
-        if m:
-            name = m.group(1)
-            out.append(f"{indent}{name} = READ(sp)")
-            out.append(f"{indent}sp = (sp + 1) & 0xFFFF")
-            out.append(f"{indent}{name} |= READ(sp) << 8")
-            out.append(f"{indent}sp = (sp + 1) & 0xFFFF")
+        m2 = re.fullmatch(r"POP2\((\w+), (\w+)\)", stripped)
+        if m or m2:
+            # fast path: neither byte in the hooked range, no wrap at FFFFh
+            out.append(f"{indent}if sp < 0xFFFF and (sp >= hook_hi or sp + 1 < hook_lo):")
+            if m:
+                out.append(f"{indent}    {m.group(1)} = memory[sp] | memory[sp + 1] << 8")
+            else:
+                out.append(f"{indent}    {m2.group(2)} = memory[sp]")
+                out.append(f"{indent}    {m2.group(1)} = memory[sp + 1]")
+            out.append(f"{indent}else:")
+            out.append(f"{indent}    s1 = (sp + 1) & 0xFFFF")
+            if m:
+                out.append(f"{indent}    {m.group(1)} = READ(sp) | READ(s1) << 8")
+            else:
+                out.append(f"{indent}    {m2.group(2)} = READ(sp)")
+                out.append(f"{indent}    {m2.group(1)} = READ(s1)")
+            out.append(f"{indent}sp = (sp + 2) & 0xFFFF")
             continue
         out.append(line)
     text = "\n".join(out)
@@ -313,10 +335,15 @@ def _gen_loads16(src: _Source, ctx: _Ctx) -> None:
     for qq, pair in enumerate(ctx.rp2):
         if ctx.xy and pair is not ctx.hl:
             continue
+        if pair is ctx.hl and ctx.xy:
+            push, pop = f"PUSH({pair.get})", f"POP(v)\n{pair.put('v')}"
+        else:
+            high, low = pair.get[1], pair.get[-2]
+            push, pop = f"PUSH2({high}, {low})", f"POP2({high}, {low})"
         src.handler(ctx.table, 0xC5 | qq << 4, ctx.prefix + f"PUSH {pair.name}",
-                    f"PUSH({pair.get})\nNEXT({p + 1})\nreturn {pt + 11}")
+                    f"{push}\nNEXT({p + 1})\nreturn {pt + 11}")
         src.handler(ctx.table, 0xC1 | qq << 4, ctx.prefix + f"POP {pair.name}",
-                    f"POP(v)\n{pair.put('v')}\nNEXT({p + 1})\nreturn {pt + 10}")
+                    f"{pop}\nNEXT({p + 1})\nreturn {pt + 10}")
     src.handler(ctx.table, 0xE3, ctx.prefix + f"EX (SP),{hl.name}",
                 f"s1 = (sp + 1) & 0xFFFF\nv = READ(sp) | READ(s1) << 8\nold = {hl.get}\n"
                 f"WRITE(sp, old & 0xFF)\nWRITE(s1, old >> 8)\nwz = v\n{hl.put('v')}\nNEXT({p + 1})\nreturn {pt + 19}")
