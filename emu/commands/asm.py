@@ -1,0 +1,17 @@
+"""mm5 asm: the Z-80 assembler (tools/assemble.py)."""
+
+NAME = "asm"
+HELP = """Assemble Z-80 source (Zilog mnemonics, M80/Cromemco REL/DATA segments).
+Example: mm5 asm asm/driver.asm -o driver.bin --org 7000H -D PORT=098H --listing driver.lst"""
+
+
+def add_arguments(parser):
+    from tools.assemble import add_arguments as assembler_arguments
+
+    assembler_arguments(parser)
+
+
+def run(args) -> int:
+    from tools.assemble import run_cli
+
+    return run_cli(args)

@@ -1,0 +1,1028 @@
+"""A two-pass Z-80 assembler for the Table 17 driver and its relatives.
+
+Usage:  python tools/assemble.py SRC -o OUT [--format bin|hex|cmd|cas]
+        [--org ADDR] [--data-org ADDR] [-D NAME=VALUE ...]
+        [--listing FILE] [--symbols FILE]
+(the same options as ``mm5 asm``).
+
+The instruction set is emu/z80/isa.py (every documented and undocumented
+encoding, Zilog mnemonics); expressions are tools/expressions.py; output
+formats are tools/objformats.py.
+
+Segments follow the Cromemco CDOS / M80 model of Table 17 (Section XI-C):
+``REL`` (or ``CSEG``) selects the code segment, ``DATA`` (or ``DSEG``) the data
+segment; symbols are absolute, code-relative (``'``) or data-relative
+(``"``).  The code segment is placed at ``--org`` (default 0), the data
+segment at ``--data-org`` (default: right after the code).  ``ORG`` in the
+code segment takes an absolute address (>= ``--org``) or a code-relative one.
+
+Python API (kept stable, others depend on it)::
+
+    assemble_source(text, filename="<source>", defines=None, org=0, data_org=None) -> Program
+    assemble_file(path, defines=None, org=0, data_org=None) -> Program
+
+Every error is a :class:`emu.errors.UserError` whose message is one line,
+``FILE:LINE:COL: message``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+if __package__ in (None, ""):  # run as a script: python tools/assemble.py
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from emu.errors import UserError  # noqa: E402
+from emu.z80 import isa  # noqa: E402
+from tools import objformats  # noqa: E402
+from tools.expressions import (  # noqa: E402
+    ABSOLUTE, CODE, DATA, SEGMENT_MARK, SEGMENT_NAME, UNKNOWN, Evaluator, ExprError,
+    IDENT_CHARS, IDENT_START, Value, parse_number,
+)
+
+ADDRESS_SPACE = 0x10000
+MAX_LISTING_BYTES_PER_ROW = 4
+
+REGISTERS = {"A", "B", "C", "D", "E", "H", "L", "I", "R", "F",
+             "AF", "AF'", "BC", "DE", "HL", "SP", "IX", "IY",
+             "IXH", "IXL", "IYH", "IYL"}
+REGISTER_ALIASES = {"XH": "IXH", "HX": "IXH", "XL": "IXL", "LX": "IXL",
+                    "YH": "IYH", "HY": "IYH", "YL": "IYL", "LY": "IYL"}
+CONDITIONS = {"NZ", "Z", "NC", "PO", "PE", "P", "M"}  # "C" is also a register
+INDIRECT_REGISTERS = {"HL", "BC", "DE", "SP", "C", "IX", "IY"}
+MNEMONIC_ALIASES = {"SLI": "SLL", "SL1": "SLL"}
+ONE_OPERAND_ALU = {"SUB", "AND", "XOR", "OR", "CP"}
+A_OPERAND_ALU = {"ADD", "ADC", "SBC"}
+ROTATES_AND_BITS = set(isa.ROT) | {"RES", "SET"}
+
+DIRECTIVES = {
+    "ORG", "EQU", "DEFL", "=", "DEFB", "DB", "DEFM", "DM", "DEFW", "DW", "DEFS", "DS",
+    "END", "ENTRY", "PUBLIC", "GLOBAL", "EXT", "EXTRN", "EXTERNAL",
+    "REL", "CSEG", "DATA", "DSEG", "ASEG", "COMMON",
+    "TITLE", "SUBTTL", "PAGE", "EJECT", "NAME", "LIST", "NOLIST", ".Z80",
+}
+IGNORED_DIRECTIVES = {"TITLE", "SUBTTL", "PAGE", "EJECT", "NAME", "LIST", "NOLIST", ".Z80"}
+SYMBOL_DIRECTIVES = {"EQU", "DEFL", "="}
+
+
+class AsmError(Exception):
+    """An error at a column of the current line (0-based col)."""
+
+    def __init__(self, col: int, message: str):
+        super().__init__(message)
+        self.col = col
+        self.message = message
+
+
+# --------------------------------------------------------------------------
+# Results.
+
+@dataclass
+class ListingLine:
+    """One source line as the listing shows it (addresses and object bytes as
+    M80 prints them: offsets within their segment, relocatable words marked)."""
+
+    line_no: int
+    source: str
+    segment: int | None = None        # CODE / DATA for an addressed line
+    addr: int | None = None           # offset within the segment
+    data: bytes = b""                 # object bytes, relocatable words as offsets
+    relocations: list = field(default_factory=list)  # (byte index, segment)
+    value: Value | None = None        # the parenthesised value of EQU/DEFS/END
+
+    def object_rows(self) -> list[str]:
+        """The object column, up to four bytes a row, a mark after each
+        relocatable 16-bit operand (Table 17: ``222600"``)."""
+        if not self.data:
+            if self.value is None:
+                return [""]
+            v = self.value
+            return [f"({v.value & 0xFFFF:04X}{SEGMENT_MARK[v.segment].strip()})"]
+        mark_after = {pos + 1: SEGMENT_MARK[seg] for pos, seg in self.relocations}
+        rows, row, count = [], "", 0
+        for i, byte in enumerate(self.data):
+            if count == MAX_LISTING_BYTES_PER_ROW:
+                rows.append(row)
+                row, count = "", 0
+            row += f"{byte:02X}" + mark_after.get(i, "")
+            count += 1
+        rows.append(row)
+        return rows
+
+    def render(self) -> list[str]:
+        if self.addr is not None:
+            addr = f"{self.addr:04X}{SEGMENT_MARK[self.segment]}"
+        else:
+            addr = "     "
+        rows = self.object_rows()
+        out = [f"{addr} {rows[0]:<10} {self.line_no:04d} {self.source.expandtabs(8)}".rstrip()]
+        out += [f"      {row}" for row in rows[1:]]
+        return out
+
+
+@dataclass
+class Program:
+    """An assembled program (see the module docstring for the API)."""
+
+    code: bytes                 # the code segment, relocated (final bytes)
+    data_size: int
+    org: int
+    data_org: int
+    symbols: dict               # NAME -> final absolute value
+    entry: int | None
+    data: bytes = b""           # the data segment (zeros where DEFS reserved)
+    listing: list = field(default_factory=list)    # ListingLine per source line
+    warnings: list = field(default_factory=list)   # "FILE:LINE:COL: warning: ..."
+    symbol_segments: dict = field(default_factory=dict)  # NAME -> (offset, segment)
+    code_written: bytes = b""   # 1 where the code segment holds assembled bytes
+    data_written: bytes = b""
+    filename: str = "<source>"
+
+    @property
+    def code_size(self) -> int:
+        return len(self.code)
+
+    def relocations(self) -> list[tuple[int, int, int]]:
+        """(line number, code offset, segment) of every relocatable word."""
+        out = []
+        for line in self.listing:
+            for pos, seg in line.relocations:
+                out.append((line.line_no, line.addr + pos, seg))
+        return out
+
+    def flat_image(self) -> bytes:
+        """Bytes from ``org``: the code, then up to the end of the data
+        segment (its DEFS space as zeros)."""
+        end = self.org + len(self.code)
+        if self.data_size:
+            if self.data_org < self.org:
+                raise UserError(
+                    f"{self.filename}: the data segment ({self.data_org:04X}H) lies below "
+                    f"the code ({self.org:04X}H); a flat binary starts at the code origin: "
+                    "use --format hex, cmd or cas, or another --data-org")
+            end = max(end, self.data_org + self.data_size)
+        image = bytearray(end - self.org)
+        image[:len(self.code)] = self.code
+        if self.data_size:
+            start = self.data_org - self.org
+            image[start:start + self.data_size] = self.data
+        return bytes(image)
+
+    def load_segments(self) -> list[tuple[int, bytes]]:
+        """Runs of assembled bytes (address, bytes) to load: DEFS space is
+        not loaded, as zmac does for /CMD (reference notes section 3)."""
+        runs = []
+        for base, image, written in ((self.org, self.code, self.code_written),
+                                     (self.data_org, self.data, self.data_written)):
+            i = 0
+            while i < len(image):
+                if not written[i]:
+                    i += 1
+                    continue
+                j = i
+                while j < len(image) and written[j]:
+                    j += 1
+                runs.append((base + i, bytes(image[i:j])))
+                i = j
+        return sorted(runs)
+
+    def listing_text(self) -> str:
+        lines = []
+        for line in self.listing:
+            lines += line.render()
+        lines.append("")
+        lines.append(f"Errors {0:>15}")
+        lines.append(f"Program Length {len(self.code):04X} ({len(self.code)})")
+        lines.append(f"Data length {self.data_size:04X} ({self.data_size})")
+        return "\n".join(lines) + "\n"
+
+    def symbols_text(self) -> str:
+        """One ``NAME EQU value`` line per symbol (assemblable), with its
+        segment-relative value as a comment."""
+        out = []
+        for name in sorted(self.symbols):
+            offset, seg = self.symbol_segments.get(name, (self.symbols[name], ABSOLUTE))
+            rel = f"{offset & 0xFFFF:04X}{SEGMENT_MARK[seg].strip()}"
+            out.append(f"{name:<16} EQU {isa.hex_number(self.symbols[name] & 0xFFFF, 4):<7}"
+                       f" ; {SEGMENT_NAME[seg]} {rel}")
+        return "\n".join(out) + "\n"
+
+
+# --------------------------------------------------------------------------
+# Source lines.
+
+@dataclass
+class Field:
+    text: str
+    col: int  # 0-based
+
+
+def _is_af_quote(text: str, i: int) -> bool:
+    """Is the quote at text[i] the prime of AF' (not a string)?"""
+    return (i >= 2 and text[i - 2:i].upper() == "AF"
+            and (i == 2 or text[i - 3] not in IDENT_CHARS))
+
+
+def _skip_string(text: str, i: int) -> int:
+    """Index after the string starting at text[i]; AsmError if unterminated."""
+    quote = text[i]
+    j = i + 1
+    while j < len(text):
+        if text[j] == quote:
+            if j + 1 < len(text) and text[j + 1] == quote:
+                j += 2
+                continue
+            return j + 1
+        j += 1
+    raise AsmError(i, "unterminated string")
+
+
+def strip_comment(text: str) -> str:
+    i = 0
+    while i < len(text):
+        ch = text[i]
+        if ch == ";":
+            return text[:i]
+        if ch in "'\"" and not _is_af_quote(text, i):
+            i = _skip_string(text, i)
+            continue
+        i += 1
+    return text
+
+
+def split_operands(text: str, col: int) -> list[Field]:
+    """Split at commas outside parentheses and strings."""
+    fields, depth, start, i = [], 0, 0, 0
+    while i < len(text):
+        ch = text[i]
+        if ch in "'\"" and not _is_af_quote(text, i):
+            i = _skip_string(text, i)
+            continue
+        if ch == "(":
+            depth += 1
+        elif ch == ")":
+            depth -= 1
+        elif ch == "," and depth == 0:
+            fields.append(text[start:i])
+            start = i + 1
+        i += 1
+    fields.append(text[start:])
+    out = []
+    pos = 0
+    for raw in fields:
+        lead = len(raw) - len(raw.lstrip())
+        out.append(Field(raw.strip(), col + pos + lead))
+        pos += len(raw) + 1
+    return out
+
+
+def _word_at(text: str, i: int) -> int:
+    j = i
+    while j < len(text) and text[j] in IDENT_CHARS:
+        j += 1
+    return j
+
+
+@dataclass
+class Statement:
+    label: Field | None
+    op: Field | None
+    operands: list  # of Field
+    operand_field: Field | None
+
+
+def parse_line(text: str) -> Statement:
+    code = strip_comment(text).rstrip()
+    label = None
+    i = 0
+    n = len(code)
+    if n and code[0] in IDENT_START:
+        j = _word_at(code, 0)
+        word = code[:j].upper()
+        has_colon = j < n and code[j] == ":"
+        if j < n and code[j] not in " \t:=":
+            raise AsmError(j, f"unexpected {code[j]!r} after the label")
+        if not has_colon and _is_operation(word):
+            # A mnemonic in column 0 ("RET") is the operation unless another
+            # operation follows it ("SET SET 3,A" is a label SET).
+            k = j
+            while k < n and code[k] in " \t":
+                k += 1
+            if not _is_operation(code[k:_word_at(code, k)].upper()):
+                return _after_label(code, 0, None)
+        label = Field(word, 0)
+        i = j + 1 if has_colon else j
+    while i < n and code[i] in " \t":
+        i += 1
+    if i >= n:
+        return Statement(label, None, [], None)
+    if code[i] == "=":
+        op = Field("=", i)
+        j = i + 1
+    elif code[i] in IDENT_START:
+        j = _word_at(code, i)
+        op = Field(code[i:j].upper(), i)
+        if label is None and j < n and code[j] == ":":  # "  name: op ..."
+            label = op
+            return _after_label(code, j + 1, label)
+    else:
+        raise AsmError(i, f"expected a mnemonic, found {code[i]!r}")
+    stmt = _operands(code, j, label, op)
+    # "  NAME EQU 5" (an indented symbol name) is a label too
+    if (label is None and op.text not in DIRECTIVES and op.text not in isa.BY_MNEMONIC
+            and stmt.operand_field is not None):
+        first = stmt.operand_field.text.split(None, 1)[0].upper() if stmt.operand_field.text else ""
+        if first in SYMBOL_DIRECTIVES or stmt.operand_field.text.startswith("="):
+            return _after_label(code, j, op)
+    return stmt
+
+
+def _is_operation(word: str) -> bool:
+    return word in DIRECTIVES or word in isa.BY_MNEMONIC or word in MNEMONIC_ALIASES
+
+
+def _after_label(code: str, i: int, label: Field | None) -> Statement:
+    n = len(code)
+    while i < n and code[i] in " \t":
+        i += 1
+    if i >= n:
+        return Statement(label, None, [], None)
+    if code[i] == "=":
+        return _operands(code, i + 1, label, Field("=", i))
+    if code[i] not in IDENT_START:
+        raise AsmError(i, f"expected a mnemonic, found {code[i]!r}")
+    j = _word_at(code, i)
+    return _operands(code, j, label, Field(code[i:j].upper(), i))
+
+
+def _operands(code: str, j: int, label, op: Field) -> Statement:
+    rest = code[j:]
+    if rest and rest[0] not in " \t" and op.text != "=":
+        raise AsmError(j, f"unexpected {rest[0]!r} after {op.text}")
+    stripped = rest.strip()
+    if not stripped:
+        return Statement(label, op, [], None)
+    col = j + (len(rest) - len(rest.lstrip()))
+    return Statement(label, op, split_operands(stripped, col), Field(stripped, col))
+
+
+# --------------------------------------------------------------------------
+# Operands of instructions.
+
+@dataclass
+class Operand:
+    field: Field
+    form: str                 # "literal", "imm", "mem", "index"
+    literal: str | None = None
+    expr: Field | None = None
+    index: str | None = None  # "IX" / "IY"
+
+
+def _matching_paren(text: str, start: int) -> int:
+    depth = 0
+    i = start
+    while i < len(text):
+        ch = text[i]
+        if ch in "'\"" and not _is_af_quote(text, i):
+            i = _skip_string(text, i)
+            continue
+        if ch == "(":
+            depth += 1
+        elif ch == ")":
+            depth -= 1
+            if depth == 0:
+                return i
+        i += 1
+    return -1
+
+
+def parse_operand(f: Field) -> Operand:
+    text = f.text
+    if not text:
+        raise AsmError(f.col, "missing operand")
+    up = text.upper()
+    up = REGISTER_ALIASES.get(up, up)
+    if up in REGISTERS:
+        return Operand(f, "literal", up)
+    if up in CONDITIONS:
+        return Operand(f, "literal", up, expr=f)
+    if text.startswith("(") and _matching_paren(text, 0) == len(text) - 1:
+        inner = text[1:-1]
+        lead = len(inner) - len(inner.lstrip())
+        inner_s = inner.strip()
+        inner_up = inner_s.upper()
+        icol = f.col + 1 + lead
+        if inner_up in INDIRECT_REGISTERS:
+            lit = f"({inner_up})"
+            if inner_up in ("IX", "IY"):
+                return Operand(f, "index", lit, Field("0", icol), inner_up)
+            return Operand(f, "literal", lit)
+        if inner_up[:2] in ("IX", "IY") and inner_up[2:].lstrip()[:1] in ("+", "-"):
+            return Operand(f, "index", None, Field(inner_s[2:], icol + 2), inner_up[:2])
+        return Operand(f, "mem", None, Field(inner_s, icol))
+    return Operand(f, "imm", None, f)
+
+
+# --------------------------------------------------------------------------
+# The assembler proper.
+
+@dataclass
+class Symbol:
+    value: Value
+    kind: str       # "label", "equ", "defl", "define"
+    line: int
+    col: int
+
+
+class Segment:
+    def __init__(self):
+        self.image = bytearray()
+        self.written = bytearray()
+        self.loc = 0
+        self.size = 0
+
+    def reserve_to(self, end: int):
+        if end > len(self.image):
+            self.image.extend(bytes(end - len(self.image)))
+            self.written.extend(bytes(end - len(self.written)))
+        self.size = max(self.size, end)
+
+
+class Assembler:
+    def __init__(self, text: str, filename: str, defines: dict | None, org: int,
+                 data_org: int | None):
+        self.filename = filename
+        self.lines = text.splitlines()
+        self.org = org
+        self.data_org_option = data_org
+        self.defines = {}
+        for name, value in (defines or {}).items():
+            uname = str(name).upper()
+            if not uname or uname[0] not in IDENT_START or any(c not in IDENT_CHARS for c in uname):
+                raise UserError(f"-D {name}: not a symbol name")
+            if not isinstance(value, int):
+                raise UserError(f"-D {name}: the value must be an integer")
+            self.defines[uname] = value
+        _check_address("--org", org)
+        if data_org is not None:
+            _check_address("--data-org", data_org)
+
+    # -- helpers --
+    def where(self, line_no: int, col: int) -> str:
+        return f"{self.filename}:{line_no}:{col + 1}"
+
+    def lookup(self, name: str) -> Value | None:
+        sym = self.symbols.get(name)
+        return None if sym is None else sym.value
+
+    def evaluate(self, f: Field) -> Value:
+        seg = self.segments[self.current]
+        ev = Evaluator(self.lookup, Value(seg.loc, self.current), self.final)
+        try:
+            return ev.evaluate(f.text, f.col)
+        except ExprError as exc:
+            raise AsmError(exc.col, exc.message) from None
+        except RecursionError:
+            raise AsmError(f.col, "expression nested too deeply") from None
+
+    def absolute(self, f: Field, what: str) -> int | None:
+        v = self.evaluate(f)
+        if not v.known:
+            return None
+        if v.segment != ABSOLUTE:
+            raise AsmError(f.col, f"{what} must be absolute, not {SEGMENT_NAME[v.segment]}")
+        return v.value
+
+    def define(self, name: Field, value: Value, kind: str, line_no: int):
+        existing = self.symbols.get(name.text)
+        if name.text in REGISTERS or name.text in REGISTER_ALIASES:
+            raise AsmError(name.col, f"{name.text} is a register name, not a symbol")
+        if self.final:
+            if kind == "label" and existing is not None and existing.value.value != value.value:
+                raise AsmError(name.col, f"phase error: {name.text} moved between passes")
+            if existing is not None and existing.line != line_no and existing.kind != "defl" \
+                    and existing.kind != "define":
+                raise AsmError(name.col, f"duplicate symbol {name.text} (first defined "
+                                         f"on line {existing.line})")
+        elif existing is not None:
+            if not (kind == "defl" and existing.kind == "defl"):
+                first = ("on the command line (-D)" if existing.kind == "define"
+                         else f"on line {existing.line}")
+                raise AsmError(name.col, f"duplicate symbol {name.text} (first defined {first})")
+        self.symbols[name.text] = Symbol(value, kind, line_no, name.col)
+
+    # -- driver --
+    def run(self) -> Program:
+        self.symbols: dict[str, Symbol] = {}
+        for name, value in self.defines.items():
+            self.symbols[name] = Symbol(Value(value), "define", 0, 0)
+        self.final = False
+        self.pass_()
+        code_size = self.segments[CODE].size
+        self.data_org = (self.org + code_size) if self.data_org_option is None else self.data_org_option
+        self.final = True
+        self.pass_()
+        return self.finish()
+
+    def pass_(self):
+        self.segments = {CODE: Segment(), DATA: Segment()}
+        self.current = CODE
+        self.listing: list[ListingLine] = []
+        self.entry_names: list[tuple[Field, int]] = []
+        self.end_value: Value | None = None
+        self.ended = False
+        self.warnings = []
+        for line_no, text in enumerate(self.lines, start=1):
+            listed = ListingLine(line_no, text)
+            try:
+                self.statement(text, line_no, listed)
+            except AsmError as exc:
+                raise UserError(f"{self.where(line_no, exc.col)}: {exc.message}") from None
+            self.listing.append(listed)
+            if self.ended:
+                break
+        if not self.ended:
+            self.warnings.append(
+                f"{self.where(len(self.lines) or 1, 0)}: warning: no END statement; "
+                "assembled to the end of the file")
+
+    def statement(self, text: str, line_no: int, listed: ListingLine):
+        if len(text) > 1000:
+            raise AsmError(1000, "line longer than 1000 characters")
+        stmt = parse_line(text)
+        op = stmt.op.text if stmt.op else None
+        seg = self.segments[self.current]
+        if stmt.label is not None and op not in SYMBOL_DIRECTIVES:
+            self.define(stmt.label, Value(seg.loc, self.current), "label", line_no)
+        if op is None:
+            if stmt.label is not None:
+                listed.segment, listed.addr = self.current, seg.loc
+            return
+        op = MNEMONIC_ALIASES.get(op, op)
+        if op in DIRECTIVES:
+            self.directive(op, stmt, line_no, listed)
+            return
+        if op not in isa.BY_MNEMONIC:
+            raise AsmError(stmt.op.col, f"unknown mnemonic {stmt.op.text}")
+        data, relocs = self.instruction(op, stmt)
+        listed.segment, listed.addr = self.current, seg.loc
+        listed.data, listed.relocations = data, relocs
+        self.emit(data, stmt.op.col)
+
+    def emit(self, data: bytes, col: int, written: bool = True):
+        seg = self.segments[self.current]
+        end = seg.loc + len(data)
+        if end > ADDRESS_SPACE:
+            raise AsmError(col, f"the {SEGMENT_NAME[self.current]} segment passes 64K")
+        seg.reserve_to(end)
+        if written:
+            if any(seg.written[seg.loc:end]):
+                raise AsmError(col, "overwrites bytes already assembled (ORG overlap)")
+            seg.image[seg.loc:end] = data
+            seg.written[seg.loc:end] = b"\x01" * len(data)
+        seg.loc = end
+
+    # -- directives --
+    def directive(self, op: str, stmt: Statement, line_no: int, listed: ListingLine):
+        ops = stmt.operands
+        seg = self.segments[self.current]
+        opcol = stmt.op.col
+
+        def need(count_ok: bool, what: str):
+            if not count_ok:
+                raise AsmError(opcol, f"{op} needs {what}")
+
+        if op in SYMBOL_DIRECTIVES:
+            if stmt.label is None:
+                raise AsmError(opcol, f"{op} needs a symbol name before it")
+            need(len(ops) == 1, "one expression")
+            kind = "equ" if op == "EQU" else "defl"
+            name = stmt.label.text
+            if name in self.defines:
+                # -D NAME=VALUE takes precedence over the source's EQU
+                value = Value(self.defines[name])
+                self.symbols[name] = Symbol(value, "define", line_no, stmt.label.col)
+            else:
+                value = self.evaluate(ops[0])
+                if self.final and not value.known:
+                    raise AsmError(ops[0].col, f"{name}: value not known (forward reference)")
+                self.define(stmt.label, value, kind, line_no)
+            listed.value = value
+            return
+        if op in IGNORED_DIRECTIVES:
+            return
+        if op in ("REL", "CSEG", "DATA", "DSEG"):
+            need(not ops, "no operands")
+            self.current = CODE if op in ("REL", "CSEG") else DATA
+            return
+        if op in ("ASEG", "COMMON", "EXT", "EXTRN", "EXTERNAL"):
+            raise AsmError(opcol, f"{op} is not supported (one module: code and data "
+                                  "segments only)")
+        if op in ("ENTRY", "PUBLIC", "GLOBAL"):
+            need(bool(ops), "symbol names")
+            for f in ops:
+                name = f.text.upper()
+                if not name or name[0] not in IDENT_START or any(c not in IDENT_CHARS for c in name):
+                    raise AsmError(f.col, f"bad symbol name {f.text!r}")
+                self.entry_names.append((Field(name, f.col), line_no))
+            return
+        if op == "ORG":
+            need(len(ops) == 1, "one address")
+            v = self.evaluate(ops[0])
+            if not v.known:
+                raise AsmError(ops[0].col, "ORG address must be defined before it is used")
+            if v.segment == DATA or (self.current == DATA and v.segment != DATA):
+                raise AsmError(ops[0].col, "ORG in the data segment needs a data-relative "
+                                           "address ($+n)")
+            offset = v.value if v.segment != ABSOLUTE else v.value - self.org
+            if v.segment == ABSOLUTE and not 0 <= v.value < ADDRESS_SPACE:
+                raise AsmError(ops[0].col, f"ORG address {v.value} out of range 0..0FFFFH")
+            if offset < 0:
+                raise AsmError(ops[0].col, f"ORG {isa.hex_number(v.value & 0xFFFF, 4)} lies "
+                                           f"below the code origin {isa.hex_number(self.org, 4)}"
+                                           " (--org)")
+            if offset > ADDRESS_SPACE:
+                raise AsmError(ops[0].col, "ORG address past 64K")
+            seg.loc = offset
+            listed.value = Value(v.value & 0xFFFF)
+            return
+        if op in ("DEFS", "DS"):
+            need(len(ops) in (1, 2), "a size (and optionally a fill byte)")
+            size = self.absolute(ops[0], "the DEFS size")
+            if size is None:
+                raise AsmError(ops[0].col, "DEFS size must be defined before it is used")
+            if size < 0 or size > ADDRESS_SPACE:
+                raise AsmError(ops[0].col, f"DEFS size {size} out of range 0..65536")
+            listed.segment, listed.addr = self.current, seg.loc
+            listed.value = Value(size)
+            if len(ops) == 2:
+                fill = self.byte_value(ops[1])
+                self.emit(bytes([fill]) * size, opcol)
+            else:
+                self.emit(bytes(size), opcol, written=False)
+            return
+        if op in ("DEFB", "DB", "DEFM", "DM"):
+            need(bool(ops), "values")
+            out = bytearray()
+            for f in ops:
+                if not f.text:
+                    raise AsmError(f.col, "missing value")
+                if f.text[0] in "'\"" and _skip_string(f.text, 0) == len(f.text) and len(f.text) != 3:
+                    body = f.text[1:-1].replace(f.text[0] * 2, f.text[0])
+                    if any(ord(c) > 255 for c in body):
+                        raise AsmError(f.col, "string holds a character that is not 8-bit")
+                    out += body.encode("latin-1")
+                else:
+                    out.append(self.byte_value(f))
+            listed.segment, listed.addr, listed.data = self.current, seg.loc, bytes(out)
+            self.emit(bytes(out), opcol)
+            return
+        if op in ("DEFW", "DW"):
+            need(bool(ops), "values")
+            out = bytearray()
+            relocs = []
+            for f in ops:
+                v = self.evaluate(f)
+                value = self.check_range(f, v, -0x8000, 0xFFFF, "a 16-bit value", relocatable=True)
+                if v.known and v.segment != ABSOLUTE:
+                    relocs.append((len(out), v.segment))
+                out += bytes([value & 0xFF, (value >> 8) & 0xFF])
+            listed.segment, listed.addr = self.current, seg.loc
+            listed.data, listed.relocations = bytes(out), relocs
+            self.emit(bytes(out), opcol)
+            return
+        if op == "END":
+            need(len(ops) <= 1, "at most one address")
+            listed.segment, listed.addr = self.current, seg.loc
+            if ops:
+                v = self.evaluate(ops[0])
+                if self.final and v.segment == DATA:
+                    raise AsmError(ops[0].col, "the entry address must be in the code")
+                self.end_value = v
+            listed.value = self.end_value if self.end_value is not None else Value(0)
+            self.ended = True
+            return
+        raise AsmError(opcol, f"directive {op} is not implemented")  # pragma: no cover
+
+    def check_range(self, f: Field, v: Value, lo: int, hi: int, what: str,
+                    relocatable: bool = False) -> int:
+        if not v.known:
+            return 0
+        if v.segment != ABSOLUTE:
+            if not relocatable:
+                raise AsmError(f.col, f"{what} cannot be {SEGMENT_NAME[v.segment]} "
+                                      f"({f.text}): only 16-bit operands are relocatable")
+            if not 0 <= v.value <= 0xFFFF:
+                raise AsmError(f.col, f"value {v.value} out of range for {what}")
+            return v.value
+        if not lo <= v.value <= hi:
+            raise AsmError(f.col, f"value {v.value} out of range for {what} ({lo}..{hi})")
+        return v.value
+
+    def byte_value(self, f: Field) -> int:
+        v = self.evaluate(f)
+        return self.check_range(f, v, -128, 255, "an 8-bit value") & 0xFF
+
+    # -- instructions --
+    def normalise(self, mn: str, fields: list[Field]) -> tuple[str, list[Field]]:
+        """Accepted variants -> the canonical form of isa.py."""
+        up = [f.text.upper() for f in fields]
+        if mn == "LD" and len(fields) >= 2:
+            word = up[1].split(None, 1)[0] if up[1] else ""
+            if word in ROTATES_AND_BITS:  # LD B,RLC (IX+d) == RLC (IX+d),B
+                rest = fields[1].text[len(word):]
+                lead = len(rest) - len(rest.lstrip())
+                moved = Field(rest.strip(), fields[1].col + len(word) + lead)
+                return word, [moved] + fields[2:] + [fields[0]]
+        if mn == "JP" and len(fields) == 1 and up[0] in ("HL", "IX", "IY"):
+            return mn, [Field(f"({up[0]})", fields[0].col)]
+        if mn == "IN" and len(fields) == 1 and up[0].replace(" ", "") == "(C)":
+            return mn, [Field("F", fields[0].col)] + fields
+        if mn == "EX" and up == ["AF", "AF"]:
+            return mn, [fields[0], Field("AF'", fields[1].col)]
+        if mn in ONE_OPERAND_ALU and len(fields) == 2 and up[0] == "A":
+            return mn, fields[1:]
+        if mn in A_OPERAND_ALU and len(fields) == 1:
+            return mn, [Field("A", fields[0].col)] + fields
+        return mn, fields
+
+    def instruction(self, mn: str, stmt: Statement) -> tuple[bytes, list]:
+        fields = stmt.operands
+        if fields and not stmt.operand_field.text:
+            fields = []
+        mn, fields = self.normalise(mn, fields)
+        operands = [parse_operand(f) for f in fields]
+        values: dict[int, Value] = {}
+
+        def value_of(i: int) -> Value:
+            if i not in values:
+                values[i] = self.evaluate(operands[i].expr)
+            return values[i]
+
+        def accepts(kind: str, i: int) -> bool:
+            o = operands[i]
+            # a condition name (Z, P, M ...) can also be a symbol
+            as_value = o.form == "imm" or (o.form == "literal" and o.expr is not None)
+            if kind in ("n", "nn", "e"):
+                return as_value
+            if kind.startswith("#"):
+                if not as_value:
+                    return False
+                v = value_of(i)
+                return not v.known or (v.segment == ABSOLUTE and v.value == parse_number(kind[1:], 0))
+            if kind in ("(n)", "(nn)"):
+                return o.form == "mem"
+            if kind in ("(IX+d)", "(IY+d)"):
+                return o.form == "index" and o.index == kind[1:3]
+            return o.literal == kind
+
+        candidates = [e for e in isa.BY_MNEMONIC[mn] if len(e.operands) == len(operands)]
+        if not candidates:
+            counts = sorted({len(e.operands) for e in isa.BY_MNEMONIC[mn]})
+            col = fields[0].col if fields else stmt.op.col
+            raise AsmError(col, f"{mn} takes {' or '.join(map(str, counts))} operand(s), "
+                                f"not {len(operands)}")
+        for i in range(len(operands)):
+            remaining = [e for e in candidates if accepts(e.operands[i], i)]
+            if not remaining:
+                raise AsmError(fields[i].col, f"bad operand {fields[i].text!r} for {mn}")
+            candidates = remaining
+        enc = candidates[0]
+        length = enc.length
+        field_values = {}
+        relocs = []
+        pos = len(enc.key)
+        seg = self.segments[self.current]
+        for i, kind in enumerate(enc.operands):
+            if kind not in isa.FIELD_SIZE:
+                continue
+            f = operands[i].expr
+            v = value_of(i)
+            if kind == "n":
+                field_values[kind] = self.check_range(f, v, -128, 255, "an 8-bit operand") & 0xFF
+            elif kind == "(n)":
+                field_values[kind] = self.check_range(f, v, 0, 255, "a port address")
+            elif kind in ("nn", "(nn)"):
+                value = self.check_range(f, v, -0x8000, 0xFFFF, "a 16-bit operand",
+                                         relocatable=True)
+                if v.known and v.segment != ABSOLUTE:
+                    relocs.append((pos, v.segment))
+                field_values[kind] = value & 0xFFFF
+            elif kind == "e":
+                field_values[kind] = self.displacement(f, v, seg.loc + length)
+            else:  # (IX+d)
+                field_values[kind] = self.check_range(f, v, -128, 127, "an index displacement")
+            if not enc.is_ddcb:
+                pos += isa.FIELD_SIZE[kind]
+        return enc.encode(field_values), relocs
+
+    def displacement(self, f: Field, target: Value, next_loc: int) -> int:
+        if not target.known:
+            return 0
+        if target.segment == ABSOLUTE:
+            here = (self.org if self.current == CODE else self.data_org) + next_loc
+            disp = target.value - here
+        elif target.segment == self.current:
+            disp = target.value - next_loc
+        else:
+            raise AsmError(f.col, f"relative jump from the {SEGMENT_NAME[self.current]} "
+                                  f"segment to a {SEGMENT_NAME[target.segment]} address")
+        if not -128 <= disp <= 127:
+            raise AsmError(f.col, f"relative jump out of range ({disp:+d} bytes; "
+                                  "must be -128..+127)")
+        return disp
+
+    # -- the result --
+    def finish(self) -> Program:
+        for name, line_no in self.entry_names:
+            if name.text not in self.symbols:
+                raise UserError(f"{self.where(line_no, name.col)}: undefined symbol "
+                                f"{name.text} in ENTRY")
+        code_seg, data_seg = self.segments[CODE], self.segments[DATA]
+        code_size, data_size = code_seg.size, data_seg.size
+        org, data_org = self.org, self.data_org
+        where = f"{self.filename}:{len(self.lines) or 1}:1"
+        if org + code_size > ADDRESS_SPACE:
+            raise UserError(f"{where}: the code ({code_size} bytes from "
+                            f"{isa.hex_number(org, 4)}) passes 0FFFFH")
+        if data_org + data_size > ADDRESS_SPACE:
+            raise UserError(f"{where}: the data segment ({data_size} bytes from "
+                            f"{isa.hex_number(data_org, 4)}) passes 0FFFFH")
+        if code_size and data_size and org < data_org + data_size and data_org < org + code_size:
+            raise UserError(f"{where}: the data segment {isa.hex_number(data_org, 4)}.."
+                            f"{isa.hex_number(data_org + data_size - 1, 4)} overlaps the code "
+                            f"{isa.hex_number(org, 4)}..{isa.hex_number(org + code_size - 1, 4)}")
+        base = {ABSOLUTE: 0, CODE: org, DATA: data_org}
+        images = {CODE: bytearray(code_seg.image[:code_size]),
+                  DATA: bytearray(data_seg.image[:data_size])}
+        for line in self.listing:
+            for pos, seg in line.relocations:
+                img = images[line.segment]
+                at = line.addr + pos
+                word = (img[at] | img[at + 1] << 8) + base[seg]
+                img[at], img[at + 1] = word & 0xFF, (word >> 8) & 0xFF
+        symbols, symbol_segments = {}, {}
+        for name, sym in self.symbols.items():
+            symbols[name] = (sym.value.value + base[sym.value.segment]) & 0xFFFF
+            symbol_segments[name] = (sym.value.value, sym.value.segment)
+        entry = None
+        if self.end_value is not None:
+            entry = (self.end_value.value + base[self.end_value.segment]) & 0xFFFF
+        else:
+            for name, _ in self.entry_names:
+                if self.symbols[name.text].value.segment == CODE:
+                    entry = symbols[name.text]
+                    break
+        return Program(
+            code=bytes(images[CODE]), data_size=data_size, org=org, data_org=data_org,
+            symbols=symbols, entry=entry, data=bytes(images[DATA]), listing=self.listing,
+            warnings=self.warnings, symbol_segments=symbol_segments,
+            code_written=bytes(code_seg.written[:code_size]),
+            data_written=bytes(data_seg.written[:data_size]), filename=self.filename)
+
+
+def _check_address(name: str, value) -> None:
+    if not isinstance(value, int) or not 0 <= value < ADDRESS_SPACE:
+        raise UserError(f"{name}: address {value!r} out of range 0..0FFFFH")
+
+
+# --------------------------------------------------------------------------
+# Public API.
+
+def assemble_source(text: str, filename: str = "<source>", defines: dict | None = None,
+                    org: int = 0, data_org: int | None = None) -> Program:
+    """Assemble source text.  Raises UserError (``FILE:LINE:COL: message``)."""
+    return Assembler(text, filename, defines, org, data_org).run()
+
+
+def assemble_file(path, defines: dict | None = None, org: int = 0,
+                  data_org: int | None = None) -> Program:
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise UserError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        text = raw.decode("latin-1")
+    return assemble_source(text, str(path), defines, org, data_org)
+
+
+def write_atomic(path, data: bytes) -> None:
+    """Write the whole file or nothing (temp file in the same folder)."""
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp", dir=folder)
+    except OSError as exc:
+        raise UserError(f"{path}: cannot write: {exc.strerror or exc}") from None
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    except BaseException as exc:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        if isinstance(exc, OSError):
+            raise UserError(f"{path}: cannot write: {exc.strerror or exc}") from None
+        raise
+
+
+FORMATS = ("bin", "hex", "cmd", "cas")
+
+
+def output_bytes(program: Program, fmt: str, name: str) -> bytes:
+    entry = program.entry if program.entry is not None else program.org
+    if fmt == "bin":
+        return program.flat_image()
+    if fmt == "hex":
+        return objformats.intel_hex(program.load_segments(), program.entry)
+    if fmt == "cmd":
+        return objformats.trs80_cmd(program.load_segments(), entry)
+    if fmt == "cas":
+        return objformats.trs80_system_tape(program.load_segments(), entry, name)
+    raise UserError(f"--format: unknown format {fmt!r} (choose from {', '.join(FORMATS)})")
+
+
+def parse_address_argument(name: str, text: str) -> int:
+    try:
+        t = text.strip()
+        value = int(t[1:], 16) if t.startswith("$") else parse_number(t, 0)
+    except (ExprError, ValueError):
+        raise UserError(f"{name}: bad address {text!r} (e.g. 7000H, 0x7000, 28672)") from None
+    _check_address(name, value)
+    return value
+
+
+def parse_define(text: str) -> tuple[str, int]:
+    name, sep, value = text.partition("=")
+    name = name.strip()
+    if not name:
+        raise UserError(f"-D {text}: expected NAME=VALUE")
+    if not sep:
+        return name.upper(), 1
+    try:
+        v = value.strip()
+        number = int(v[1:], 16) if v.startswith("$") else parse_number(v, 0)
+    except (ExprError, ValueError):
+        raise UserError(f"-D {text}: bad value {value!r} (e.g. 098H)") from None
+    return name.upper(), number
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("source", metavar="SRC", help="Z-80 assembly source file")
+    parser.add_argument("-o", "--output", metavar="OUT",
+                        help="object file to write (default: SRC with the format's suffix)")
+    parser.add_argument("--format", choices=FORMATS, default="bin",
+                        help="bin: flat image from --org; hex: Intel HEX; cmd: TRS-80 /CMD; "
+                             "cas: TRS-80 SYSTEM tape (default bin)")
+    parser.add_argument("--org", metavar="ADDR", default="0",
+                        help="code segment origin (default 0)")
+    parser.add_argument("--data-org", metavar="ADDR", default=None,
+                        help="data segment origin (default: right after the code)")
+    parser.add_argument("-D", "--define", metavar="NAME=VALUE", action="append", default=[],
+                        help="define a symbol; overrides the source's EQU (e.g. -D PORT=098H)")
+    parser.add_argument("--listing", metavar="FILE", help="write a Table 17 style listing")
+    parser.add_argument("--symbols", metavar="FILE", help="write the symbol table")
+
+
+def run_cli(args) -> int:
+    org = parse_address_argument("--org", args.org)
+    data_org = None if args.data_org is None else parse_address_argument("--data-org", args.data_org)
+    defines = dict(parse_define(d) for d in args.define)
+    program = assemble_file(args.source, defines, org, data_org)
+    for warning in program.warnings:
+        print(warning, file=sys.stderr)
+    out = args.output or str(Path(args.source).with_suffix("." + args.format))
+    data = output_bytes(program, args.format, Path(args.source).stem)
+    outputs = [(out, data)]
+    if args.listing:
+        outputs.append((args.listing, program.listing_text().encode("utf-8")))
+    if args.symbols:
+        outputs.append((args.symbols, program.symbols_text().encode("utf-8")))
+    for path, content in outputs:
+        write_atomic(path, content)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="assemble.py", description=__doc__.split("\n\n")[0])
+    add_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        return run_cli(args)
+    except UserError as exc:
+        print(f"assemble.py: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
