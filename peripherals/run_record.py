@@ -177,8 +177,8 @@ def write_vcd(path, latch_writes: Iterable[tuple[int, int, int]], clock_hz: Frac
 
     def fill(f):
         f.write("$version MiniMover-5 emulator arm model (peripherals.arm) $end\n")
-        f.write(f"$comment times are nanoseconds of emulated time; 1 T-state = "
-                f"1/{clock_hz} s $end\n")
+        f.write(f"$comment times are nanoseconds of emulated time from T-state 0; "
+                f"1 T-state = {clock_hz.denominator}/{clock_hz.numerator} s $end\n")
         f.write("$timescale 1 ns $end\n")
         f.write("$scope module minimover5 $end\n")
         for motor, mname in enumerate(MOTOR_NAMES):

@@ -175,3 +175,23 @@ def test_empty_run_exports(tmp_path):
     arm.write_vcd(tmp_path / "e.vcd")
     vcd = run_record.read_vcd(tmp_path / "e.vcd")
     assert vcd["times"] == [0] and all(v == [(0, 0)] for v in vcd["signals"].values())
+
+
+def test_vcd_opens_in_libsigrok_when_available(tmp_path):
+    """PulseView reads VCD through libsigrok; sigrok-cli uses the same input
+    module.  Only where sigrok-cli is installed (not a project dependency)."""
+    import shutil
+    import subprocess
+
+    exe = shutil.which("sigrok-cli")
+    if exe is None:
+        pytest.skip("sigrok-cli not installed (optional: apt-get install sigrok-cli)")
+    arm, end = eventful_run()
+    path = tmp_path / "run.vcd"
+    arm.write_vcd(path, end_tstate=end)
+    out = subprocess.run([exe, "-I", "vcd:downsample=1000", "-i", str(path), "--show"],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert "Channels: 24" in out.stdout
+    for m in MOTORS:
+        assert f"- {m}_phi1: logic" in out.stdout
