@@ -116,7 +116,9 @@ def format_value(value: Any) -> str:
     if isinstance(value, bool):
         return str(int(value))
     if isinstance(value, int):
-        return f"0x{value:02x}" if value >= 0 else str(value)
+        if value < 0:
+            return str(value)
+        return f"0x{value:02x}" if value <= 0xFF else f"0x{value:04x}"
     if isinstance(value, tuple):
         return "(" + ", ".join(format_value(v) for v in value) + ")"
     return str(value)
