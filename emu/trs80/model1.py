@@ -36,6 +36,8 @@ from emu.trs80.memory_map import LATCH_HEARTBEAT, RAM_START, Model1Memory
 from emu.trs80.scheduler import EventScheduler
 
 HEARTBEAT_EVENT = "EI heartbeat"
+HALT_OPCODE = 0x76
+HALT_TSTATES = 4   # SingleStepTests 76.json: len(cycles) = 4
 
 
 class Model1:
@@ -140,32 +142,54 @@ class Model1:
         raise BudgetExceeded(f"T-state budget of {max_tstates} spent without reaching HALT "
                              f"(PC={state['pc']:04X}H after {self.cpu.tstates - start} T-states)")
 
-    def call(self, addr: int, max_tstates: int) -> int:
-        """CALL ``addr`` as a host would and run until it RETurns; returns the T-states spent.
+    def call(self, addr: int, max_tstates: int, return_trap: int | None = None) -> int:
+        """CALL ``addr`` as a host would (ARMBASIC CALLing STEP) and run to its RET.
 
-        The return address pushed is the address of the CALL's imaginary caller
-        (the current PC); the run ends when PC comes back to it with SP back
-        where it was.  Steps instruction by instruction (so events still fire
-        on time) and raises BudgetExceeded when the budget is spent first.
+        Returns the T-states from the routine's first T-state to the end of its
+        RET.  The return address pushed is ``return_trap`` if given, else the
+        current PC; SP must point into RAM.  With ``return_trap`` -- the
+        address of a HALT (76H) byte the caller placed in RAM -- the CPU runs
+        at full speed until that HALT, which is then undone (PC = the trap,
+        not halted, its 4 T-states taken back) so the machine is exactly as
+        after the RET.  Without it the routine is stepped one instruction at a
+        time until PC and SP are back (exact but slow).  Raises
+        BudgetExceeded when the budget is spent first.
         """
         cpu = self.cpu
         state = cpu.get_state()
-        return_pc, sp = state["pc"], (state["sp"] - 2) & 0xFFFF
-        self.memory.memory[sp] = return_pc & 0xFF
-        self.memory.memory[(sp + 1) & 0xFFFF] = return_pc >> 8
+        return_pc = state["pc"] if return_trap is None else return_trap
+        if return_trap is not None and self.memory.memory[return_trap] != HALT_OPCODE:
+            raise UserError(f"return trap {return_trap:04X}H does not hold HALT (76H)")
+        caller_sp = state["sp"]
+        sp = (caller_sp - 2) & 0xFFFF
+        for offset, byte in ((0, return_pc & 0xFF), (1, return_pc >> 8)):
+            where = (sp + offset) & 0xFFFF
+            if not self.memory.ram_end > where >= RAM_START:
+                raise UserError(f"SP={caller_sp:04X}H: the return address cannot be pushed "
+                                "outside RAM")
+            self.memory.memory[where] = byte
         cpu.set_state({"pc": addr & 0xFFFF, "sp": sp, "halted": False})
         start = cpu.tstates
         limit = start + max_tstates
-        scheduler = self.scheduler
-        target_sp = state["sp"]
-        while cpu.tstates < limit:
-            cpu.step()
-            next_event = scheduler.next_tstate()
-            if next_event is not None and next_event <= cpu.tstates:
-                scheduler.fire_due(cpu.tstates)
-            current = cpu.get_state()
-            if current["pc"] == return_pc and current["sp"] == target_sp:
-                return cpu.tstates - start
+        if return_trap is not None:
+            if self.run_until(limit) == "halt":
+                now = cpu.get_state()
+                if now["pc"] == (return_trap + 1) & 0xFFFF and now["sp"] == caller_sp:
+                    end = cpu.tstates - HALT_TSTATES
+                    cpu.set_state({"pc": return_trap, "halted": False, "tstates": end})
+                    return end - start
+                raise UserError(f"the routine at {addr:04X}H executed HALT at "
+                                f"{(now['pc'] - 1) & 0xFFFF:04X}H instead of returning")
+        else:
+            scheduler = self.scheduler
+            while cpu.tstates < limit:
+                cpu.step()
+                next_event = scheduler.next_tstate()
+                if next_event is not None and next_event <= cpu.tstates:
+                    scheduler.fire_due(cpu.tstates)
+                now = cpu.get_state()
+                if now["pc"] == return_pc and now["sp"] == caller_sp:
+                    return cpu.tstates - start
         raise BudgetExceeded(f"T-state budget of {max_tstates} spent before the routine at "
                              f"{addr:04X}H returned")
 

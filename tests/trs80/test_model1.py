@@ -260,3 +260,42 @@ def test_runs_are_deterministic():
     for name, a, b in zip(("latch events", "unclaimed writes", "ticks", "cpu", "memory"),
                           first, second):
         assert a == b, f"{name} differ between two identical runs"
+
+
+ROUTINE = bytes([
+    0x3E, 0x05,                 # 4400 LD A,05H
+    0xD3, 0x98,                 # 4402 OUT (98H),A
+    0xC9,                       # 4404 RET
+])
+
+
+@pytest.mark.parametrize("trap", [None, 0x4500])
+def test_call_runs_a_routine_to_its_ret(conformance, trap):
+    machine = Model1()
+    card = MiniMoverCard(0x98)
+    machine.attach_card(card)
+    machine.load(0x4400, ROUTINE)
+    if trap is not None:
+        machine.load(trap, b"\x76")
+    machine.set_entry(0x4200)
+    before = machine.cpu.get_state()
+    spent = machine.call(0x4400, 10_000, return_trap=trap)
+    expected = sum(tstates_of(conformance, name) for name in ("3e", "d3", "c9"))
+    assert spent == expected == machine.cpu.tstates
+    after = machine.cpu.get_state()
+    assert after["sp"] == before["sp"] and not after["halted"]
+    assert after["pc"] == (before["pc"] if trap is None else trap)
+    assert card.latch_events == [(tstates_of(conformance, "3e") + 9, 0, 5, 5)]
+    # The machine carries over: a second call continues the same timeline.
+    assert machine.call(0x4400, 10_000, return_trap=trap) == expected
+    assert machine.cpu.tstates == 2 * expected
+
+
+def test_call_errors():
+    machine = Model1()
+    machine.load(0x4400, bytes([0x18, 0xFE]))   # JR $: never returns
+    machine.set_entry(0x4200)
+    with pytest.raises(BudgetExceeded, match="before the routine at 4400H returned"):
+        machine.call(0x4400, 1000)
+    with pytest.raises(UserError, match="does not hold HALT"):
+        machine.call(0x4400, 1000, return_trap=0x4600)
