@@ -69,18 +69,23 @@ decisions, stated so they can be checked):
   curve is not in our copy of the manual; default 150 steps).  Elbow motion
   changes G through the coupling but never stalls on the hand's limits (the
   cable slackens past fully open; the spring absorbs the rest).
+* Back-driving (VII-D: with the motors off "the arm can be moved by grabbing
+  it"): :meth:`MiniMoverArm.back_drive` turns a FREE motor's joint by whole
+  half-steps, rotor state along with it, up to the end stops; an energised
+  motor holds (ValueError).  It does not reset the slip timer.
+* Latch writes must come in non-decreasing T-state order (ValueError if not).
 * The elbow-to-hand coupling (IV-C, VII-A): one hand-motor step of grip cable
   taken up per elbow-motor step in the positive direction
   (ELBOW_TO_HAND_COUPLING = 1).  IV-C says the driver uncouples them "by
   playing out the grip cable by an amount equal to the rotation of the
-  elbow"; all six drums share one shaft and gear type (IV-B), so we take
-  equal amounts in steps.  The sign is our assumption.  An @STEP runner
+  elbow"; all six drive gears turn on one shaft (IV-B), so we take equal
+  amounts in motor steps.  The amount and the sign are our assumption (the
+  manual prints neither ARMBASIC's rule nor Figure 17's numbers).  An @STEP runner
   compensates with J6_sent = J6 + ELBOW_TO_HAND_COUPLING * J3.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Mapping, Sequence
@@ -91,7 +96,7 @@ from peripherals import kinematics as kin
 from peripherals import run_record
 from peripherals.run_record import EVENT_DTYPE, LATCH_DTYPE, MOTOR_NAMES
 from peripherals.stepper import (HALF_STEPS_PER_STATE_CYCLE, INDETERMINATE_DISTANCE,
-                                 PHASE_SEQUENCE, STATE_INDEX, WINDINGS_FREE,
+                                 PHASE_SEQUENCE, STATE_INDEX, WINDINGS_FREE,  # noqa: F401 (re-exported)
                                  is_gated_mask, state_distance)
 
 try:  # the machine owner's clock (COMMON.md item 3): 10.6445 MHz crystal / 6
