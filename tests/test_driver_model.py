@@ -549,3 +549,71 @@ def test_figures_are_written_whole(tmp_path):
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
     assert sorted(p.name for p in tmp_path.iterdir()) == ["fig29.png", "period.png"], \
         "a temporary file was left behind"
+
+
+# ------------------------ the static model against the CPU running the bytes
+
+def _run_driver_on_cpu(steps_calls, cont, org, port=0x98):
+    """Assemble asm/driver.asm, CALL STEP once per step vector on a FlatBus,
+    and return per call the (port, value, T from STEP's first T-state) of
+    every OUT and the T-states to the return."""
+    cpu_module = pytest.importorskip("emu.z80.cpu", reason="emu/z80/cpu.py not written yet")
+    bus_module = pytest.importorskip("emu.z80.bus")
+    assemble = pytest.importorskip("tools.assemble", reason="tools/assemble.py not written yet")
+    import asm
+    if not asm.source_path().exists():
+        pytest.skip("asm/driver.asm not written yet")
+    program = assemble.assemble_file(asm.source_path(), defines={"PORT": port}, org=org)
+    symbols = {k.upper(): v for k, v in program.symbols.items()}
+    bus = bus_module.FlatBus()
+    bus.load(org, program.flat_image())
+    caller = 0x6000
+    bus.load(caller, bytes([0xCD, symbols["STEP"] & 0xFF, symbols["STEP"] >> 8, 0x76]))
+    cpu = cpu_module.Z80(bus)
+    results = []
+    for steps in steps_calls:
+        for motor, n in enumerate(steps):
+            address = symbols["ARRAY"] + 2 * motor
+            bus.memory[address] = n & 0xFF
+            bus.memory[address + 1] = (n >> 8) & 0xFF
+        bus.memory[symbols["CONT"]] = cont & 0xFF
+        bus.memory[symbols["CONT"] + 1] = cont >> 8
+        bus.io_writes.clear()
+        cpu.set_state({"pc": caller, "sp": 0x5F00, "halted": False})
+        cpu.step()                                   # CALL STEP (17 T)
+        start = cpu.tstates
+        budget = 0
+        while cpu.get_state()["pc"] != caller + 3:
+            cpu.step()
+            budget += 1
+            assert budget < 5_000_000, "driver did not return"
+        results.append(([(p & 0xFF, v, t - start) for p, v, t in bus.io_writes],
+                         cpu.tstates - start))
+    return results
+
+
+@pytest.mark.parametrize("org", [0x7000, 0x7048])   # 7048H: TABP at 70FCH crosses
+def test_static_schedule_matches_the_cpu(org):
+    calls = [[21, 3, 0, 0, 0, 0], [-7, 5, -5, 0, 2, -1], [3, 3, 3, 3, 3, 3]]
+    cont = 4
+    measured = _run_driver_on_cpu(calls, cont, org)
+    phase = [0] * 6
+    for steps, (writes, total) in zip(calls, measured):
+        sched = dm.latch_schedule(steps, cont, phase_bytes=phase,
+                                  code_address=org, port=0x98)
+        assert writes == [(e.port, e.value, e.tstate) for e in sched.events], steps
+        assert total == sched.total_tstates, steps
+        phase = sched.run.phase          # PHASE carries over to the next call
+
+
+@pytest.mark.slow
+def test_minus_32768_on_the_cpu_loses_one_step():
+    # The SRA H case of docs/driver.md section 8 item 4, on the real bytes:
+    # 32768 passes, 32767 base steps, and the 1-step shoulder makes none.
+    steps = [-32768, 1, 0, 0, 0, 0]
+    (writes, total), = _run_driver_on_cpu([steps], 1, 0x7000)
+    sched = dm.latch_schedule(steps, 1, code_address=0x7000, port=0x98)
+    assert len([w for w in writes if w[0] == 0x98]) == 32767
+    assert [w for w in writes if w[0] == 0x99] == []
+    assert writes == [(e.port, e.value, e.tstate) for e in sched.events]
+    assert total == sched.total_tstates
