@@ -257,3 +257,23 @@ def test_clock_constant_is_exact():
     arm = MiniMoverArm()
     assert arm.clock_hz == Fraction(10_644_500, 6)
     assert MiniMoverArm(clock_hz=10_644_500 / 6).clock_hz == Fraction(10_644_500, 6)
+
+
+def test_two_state_jump_into_a_stop_moves_part_way():
+    # one half-step of room below +90 degrees: a two-state jump makes one
+    room = ArmPose(90.0 - 1.5 * 360 / 5893, 45, -45, -45, -45, 1.0)
+    arm = MiniMoverArm(pose=room)
+    arm.on_latch(BASE, PHASE_SEQUENCE[2], 0)
+    ev = arm.step_events[-1]
+    assert (ev["requested"], ev["moved"], ev["stalled"]) == (2, 1, True)
+    assert arm.positions[BASE] == 1 and arm.stalled_steps[BASE] == 1
+    assert arm.steps_made[BASE] == 1
+
+
+def test_bad_tstates_are_rejected():
+    arm = MiniMoverArm()
+    for bad in (-1, 1.5, "10"):
+        with pytest.raises(ValueError, match="tstate"):
+            arm.on_latch(BASE, 1, bad)
+    with pytest.raises(ValueError, match="motor"):
+        arm.back_drive(7, 1, 0)
