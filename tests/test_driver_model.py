@@ -553,7 +553,7 @@ def test_figures_are_written_whole(tmp_path):
 
 # ------------------------ the static model against the CPU running the bytes
 
-def _run_driver_on_cpu(steps_calls, cont, org, port=0x98):
+def _run_driver_on_cpu(steps_calls, cont, org, port=0x98, phase_bytes=None):
     """Assemble asm/driver.asm, CALL STEP once per step vector on a FlatBus,
     and return per call the (port, value, T from STEP's first T-state) of
     every OUT and the T-states to the return."""
@@ -567,6 +567,9 @@ def _run_driver_on_cpu(steps_calls, cont, org, port=0x98):
     symbols = {k.upper(): v for k, v in program.symbols.items()}
     bus = bus_module.FlatBus()
     bus.load(org, program.flat_image())
+    for motor, value in enumerate(phase_bytes or ()):
+        # PHASE EQU $-ARRAY+1 (l.33): byte i at ARRAY + PHASE + 2i
+        bus.memory[symbols["ARRAY"] + symbols["PHASE"] + 2 * motor] = value
     caller = 0x6000
     bus.load(caller, bytes([0xCD, symbols["STEP"] & 0xFF, symbols["STEP"] >> 8, 0x76]))
     cpu = cpu_module.Z80(bus)
@@ -615,5 +618,20 @@ def test_minus_32768_on_the_cpu_loses_one_step():
     sched = dm.latch_schedule(steps, 1, code_address=0x7000, port=0x98)
     assert len([w for w in writes if w[0] == 0x98]) == 32767
     assert [w for w in writes if w[0] == 0x99] == []
+    assert writes == [(e.port, e.value, e.tstate) for e in sched.events]
+    assert total == sched.total_tstates
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.lists(st.integers(-40, 40), min_size=6, max_size=6),
+       st.integers(1, 30), st.sampled_from([0x7000, 0x7045, 0x7048, 0x7100]),
+       st.lists(st.integers(0, 255), min_size=6, max_size=6))
+def test_static_schedule_matches_the_cpu_random(steps, cont, org, phases):
+    pytest.importorskip("emu.z80.cpu", reason="emu/z80/cpu.py not written yet")
+    # Start from arbitrary PHASE bytes (DEFS leaves them undefined).
+    (measured,) = _run_driver_on_cpu([steps], cont, org, phase_bytes=phases)
+    sched = dm.latch_schedule(steps, cont, phase_bytes=phases, code_address=org,
+                              port=0x98)
+    writes, total = measured
     assert writes == [(e.port, e.value, e.tstate) for e in sched.events]
     assert total == sched.total_tstates
