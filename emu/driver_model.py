@@ -32,6 +32,7 @@ CONT 0000", ARRAY = 0002"; relative to ARRAY: DEL +00H (6 words), SUM +0CH
 
 from __future__ import annotations
 
+import operator
 from dataclasses import dataclass, field
 from typing import Sequence
 
@@ -74,9 +75,14 @@ def _check_steps(steps: Sequence[int]) -> list[int]:
     values = list(steps)
     if len(values) != MOTORS:
         raise UserError(f"steps: expected {MOTORS} step counts, got {len(values)}")
-    for motor, value in enumerate(values):
-        if not isinstance(value, int) or isinstance(value, bool):
-            raise UserError(f"steps[{motor}]: not an integer: {value!r}")
+    for motor, raw in enumerate(values):
+        if isinstance(raw, bool):
+            raise UserError(f"steps[{motor}]: not an integer: {raw!r}")
+        try:
+            value = operator.index(raw)      # int, numpy integers; not floats
+        except TypeError:
+            raise UserError(f"steps[{motor}]: not an integer: {raw!r}") from None
+        values[motor] = value
         if not -32768 <= value <= 32767:
             raise UserError(
                 f"steps[{motor}]: {value} is outside the driver's 16-bit "
@@ -514,8 +520,8 @@ def manual_delay_ms(delay: float) -> float:
     return DELAY_BASE_MS + DELAY_PER_D_MS * delay
 
 
-#: Largest D the rule maps into CONT <= 65535 (one motor stepping).
 def max_delay(motors_stepping: int = 1) -> int:
+    """The largest D that :func:`cont_for_delay` maps to CONT <= 65535."""
     delay = 0
     step = 1 << 15
     while step:

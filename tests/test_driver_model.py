@@ -635,3 +635,9 @@ def test_static_schedule_matches_the_cpu_random(steps, cont, org, phases):
     writes, total = measured
     assert writes == [(e.port, e.value, e.tstate) for e in sched.events]
     assert total == sched.total_tstates
+
+
+def test_reference_accepts_numpy_integers():
+    np = pytest.importorskip("numpy")
+    steps = np.array([5, -3, 0, 0, 0, 1], dtype=np.int16)
+    assert dm.dda_reference(steps) == dm.dda_reference([5, -3, 0, 0, 0, 1])
