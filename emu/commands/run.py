@@ -213,7 +213,8 @@ def run(args) -> int:
         sys.stdout.write("\n")
         return 0
     out = sys.stdout
-    out.write(f"HALT at PC={state['pc']:04X}H after {state['tstates']} T-states\n")
+    out.write(f"HALT executed at {(state['pc'] - 1) & 0xFFFF:04X}H (PC={state['pc']:04X}H) "
+              f"after {state['tstates']} T-states\n")
     for line in register_lines(state):
         out.write(line + "\n")
     for card_state in cards:

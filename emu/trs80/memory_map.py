@@ -196,5 +196,5 @@ class Model1Memory(Bus):
         return [(VIDEO_START, VIDEO_END, "video RAM"),
                 (RAM_START, self.ram_end, f"{self.ram_kb}K RAM")]
 
-    def render_screen(self, graphics_char: str = "#") -> str:
-        return render_text(self.memory, graphics_char)
+    def render_screen(self, graphics_char: str = "#", wide: bool = False) -> str:
+        return render_text(self.memory, graphics_char, wide)

@@ -110,7 +110,13 @@ class Model1:
         self.cpu.set_state(state)
 
     def render_screen(self, graphics_char: str = "#") -> str:
-        return self.memory.render_screen(graphics_char)
+        """The screen as text: 16 lines of 64 (or, in 32-character mode, 32) characters."""
+        return self.memory.render_screen(graphics_char, self.port_ff.wide_characters)
+
+    def press_reset_button(self) -> None:
+        """The reset button at the rear of the keyboard: an NMI on the Model I (MAME
+        nmigate; xtrs trs_reset_button_interrupt), taken at the next instruction boundary."""
+        self.cpu.nmi()
 
     def run_until(self, until: int, stop_on_halt: bool = True) -> str:
         """Run to absolute T-state ``until`` (returns 'until') or a HALT ('halt')."""

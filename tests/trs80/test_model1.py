@@ -299,3 +299,27 @@ def test_call_errors():
         machine.call(0x4400, 1000)
     with pytest.raises(UserError, match="does not hold HALT"):
         machine.call(0x4400, 1000, return_trap=0x4600)
+
+
+def test_32_character_mode_renders_even_columns():
+    machine = Model1()
+    code = bytes([
+        0x3E, 0x08,             # LD A,08H
+        0xD3, 0xFF,             # OUT (0FFH),A   ; port FF bit 3: 32 characters
+        0x21, 0x41, 0x42,       # LD HL,4241H ("AB")
+        0x22, 0x00, 0x3C,       # LD (3C00H),HL  ; 'A' at column 0, 'B' at column 1
+        0x76,                   # HALT
+    ])
+    run_program(machine, code)
+    lines = machine.render_screen().split("\n")
+    assert len(lines) == 16 and len(lines[0]) == 32 and lines[0][0] == "A" and "B" not in lines[0]
+
+
+def test_reset_button_is_an_nmi_to_0066():
+    machine = Model1()
+    machine.load(ORG, bytes([0x18, 0xFE]))          # JR $
+    machine.set_entry(ORG)
+    machine.run_until(100)
+    machine.press_reset_button()
+    machine.cpu.step()
+    assert machine.cpu.get_state()["pc"] == 0x0066

@@ -55,7 +55,7 @@ def test_text_output(tmp_path, capsys):
     path = write(tmp_path, "p.bin", PROGRAM)
     assert main(["run", path, "--org", "4200", "--machine", "model1"]) == 0
     out = capsys.readouterr().out
-    assert "HALT at PC=" in out and "41 T-states" in out and "base=0AH" in out
+    assert "HALT executed at 4208H (PC=4209H) after 41 T-states" in out and "base=0AH" in out
     assert "C8H<-0AH@T35" in out
 
 
