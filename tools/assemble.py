@@ -47,6 +47,7 @@ from tools.expressions import (  # noqa: E402
 
 ADDRESS_SPACE = 0x10000
 MAX_LISTING_BYTES_PER_ROW = 4
+MAX_LINE = 4000
 
 REGISTERS = {"A", "B", "C", "D", "E", "H", "L", "I", "R", "F",
              "AF", "AF'", "BC", "DE", "HL", "SP", "IX", "IY",
@@ -552,8 +553,8 @@ class Assembler:
                 "assembled to the end of the file")
 
     def statement(self, text: str, line_no: int, listed: ListingLine):
-        if len(text) > 1000:
-            raise AsmError(1000, "line longer than 1000 characters")
+        if len(text) > MAX_LINE:
+            raise AsmError(MAX_LINE, f"line longer than {MAX_LINE} characters")
         stmt = parse_line(text)
         op = stmt.op.text if stmt.op else None
         seg = self.segments[self.current]
