@@ -40,11 +40,14 @@ the windings actually do.  All windings off: the motor holds no torque and can
 be back-driven (II-C step 6).
 
 Auxiliary input (VI-D, Figure 26): IC19, a 74LS366 inverting tri-state buffer,
-puts the inverted P8 inputs on D2-D7 when DEV7 is active.  Each input has a
-pull-up, so an open input reads 0 and an input switched to ground reads 1;
-the grip switch is on D7.  D0-D3 read 1 with nothing attached: II-C expects
+drives the data bus only while DEV7 is active (an IN from base+7).  Each input
+has a pull-up, so an open input reads 0 and an input switched to ground reads
+1.  VI-D counts four inputs, and Table 4 puts them on D4-D7 (pins 11-14), the
+grip switch on D7; the user's three are D4-D6.  D0-D3 read 1: II-C expects
 IN 159 to give 15 (0FH) with the hand open and 143 (8FH) once the grip switch
-has closed.  D4-D6 are the user's auxiliary inputs (Table 4, pins 11-13).
+has closed.  (Table 4 also lists D2 and D3 "from pads E4/E6"; the manual does
+not say how those pads are strapped, only that the result reads 15, so D0-D3
+are modelled as constant 1s.)
 
 Section X, the 8-bit parallel-port configuration, is a second ``mode`` of the
 same card: IC17 and IC19 are replaced by jumpers (X-A), so the card no longer
@@ -55,7 +58,8 @@ four bits are strobed into the addressed latch on the rising edge of bit 7
 the motors 1 (001, the base) to 6 (110, the hand); numbers 0 and 7 select no
 motor here and such strobes are recorded in ``unmapped_strobes``.  With IC19
 replaced by jumpers the inputs reach the host uninverted: an open input reads
-1, the closed grip switch reads 0 on bit 7.  Some parallel ports invert
+1, the closed grip switch reads 0 on bit 7 (D0-D3, which the manual does not
+describe for this configuration, are returned as 1s).  Some parallel ports invert
 (X-B footnote): ``inverting_port=True`` complements every value written.
 """
 
