@@ -719,9 +719,11 @@ class Assembler:
                 raise AsmError(f.col, f"{what} cannot be {SEGMENT_NAME[v.segment]} "
                                       f"({f.text}): only 16-bit operands are relocatable")
             if not 0 <= v.value <= 0xFFFF:
-                raise AsmError(f.col, f"value {v.value} out of range for {what}")
+                raise AsmError(f.col, f"relocatable value out of range for {what}")
             return v.value
         if not lo <= v.value <= hi:
+            if abs(v.value) >= 10**9:
+                raise AsmError(f.col, f"value out of range for {what} ({lo}..{hi}): too large")
             raise AsmError(f.col, f"value {v.value} out of range for {what} ({lo}..{hi})")
         return v.value
 
