@@ -8,7 +8,7 @@ import sys
 
 NAME = "run"
 HELP = """Run a raw binary (or a TRS-80 /CMD file) until HALT; print the final registers and T-states:
-  mm5 run prog.bin --org 4200 --machine model1 --card 1 --json"""
+  mm5 run prog.bin --org 4200H --machine model1 --card 1 --json"""
 
 DEFAULT_MAX_TSTATES = 10**9
 MACHINES = ("bare", "model1")
@@ -22,19 +22,21 @@ FLAG_NAMES = "SZ5H3PNC"   # F bit 7 .. bit 0 (bits 5 and 3 are the undocumented 
 
 
 def parse_address(text: str) -> int:
-    """A 16-bit address, in hex as the manual's listings give them: 4200, 4200H, 0x4200, $4200."""
+    """A 16-bit address written as ``mm5 asm`` takes them: 4200H, 0x4200 or $4200 in hex,
+    16896 in decimal (a bare number is decimal, as in the assembler)."""
     spec = text.strip().upper()
-    if spec.startswith("0X"):
-        spec = spec[2:]
-    elif spec.startswith("$"):
-        spec = spec[1:]
-    elif spec.endswith("H"):
-        spec = spec[:-1]
     try:
-        value = int(spec, 16)
+        if spec.startswith("0X"):
+            value = int(spec[2:], 16)
+        elif spec.startswith("$"):
+            value = int(spec[1:], 16)
+        elif spec.endswith("H"):
+            value = int(spec[:-1], 16)
+        else:
+            value = int(spec, 10)
     except ValueError:
         raise argparse.ArgumentTypeError(
-            f"not a hex address: {text!r} (write 4200, 4200H, 0x4200 or $4200)") from None
+            f"not an address: {text!r} (write 4200H, 0x4200, $4200 or decimal 16896)") from None
     if not 0 <= value <= 0xFFFF:
         raise argparse.ArgumentTypeError(f"address {text!r} is outside 0000H-FFFFH")
     return value
@@ -60,7 +62,7 @@ def parse_budget(text: str) -> int:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("file", metavar="FILE", help="raw binary, or a /CMD load module (*.cmd)")
     parser.add_argument("--org", type=parse_address, metavar="ADDR",
-                        help="load address of a raw binary, hex (4200, 4200H, 0x4200)")
+                        help="load address of a raw binary: 4200H, 0x4200, $4200 (hex) or 16896 (decimal)")
     parser.add_argument("--entry", type=parse_address, metavar="ADDR",
                         help="start address (default: --org, or the /CMD transfer address)")
     parser.add_argument("--sp", type=parse_address, metavar="ADDR",

@@ -23,7 +23,7 @@ def run_json(capsys, argv):
 
 def test_model1_json_reports_latches_windings_grip_and_unclaimed_writes(tmp_path, capsys):
     path = write(tmp_path, "p.bin", PROGRAM)
-    result = run_json(capsys, ["run", path, "--org", "4200", "--machine", "model1"])
+    result = run_json(capsys, ["run", path, "--org", "4200H", "--machine", "model1"])
     assert result["stop"] == "halt"
     # LD A,n 7 + OUT (n),A 11 + LD C,n 7 + OUT (C),A 12 + HALT 4 (SingleStepTests lengths)
     assert result["tstates"] == 7 + 11 + 7 + 12 + 4
@@ -53,7 +53,7 @@ def test_bare_machine_is_the_default(tmp_path, capsys):
 
 def test_text_output(tmp_path, capsys):
     path = write(tmp_path, "p.bin", PROGRAM)
-    assert main(["run", path, "--org", "4200", "--machine", "model1"]) == 0
+    assert main(["run", path, "--org", "4200H", "--machine", "model1"]) == 0
     out = capsys.readouterr().out
     assert "HALT executed at 4208H (PC=4209H) after 41 T-states" in out and "base=0AH" in out
     assert "C8H<-0AH@T35" in out
@@ -67,13 +67,13 @@ def test_cmd_file_uses_its_transfer_address(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["--org", "4200", "--max-tstates", "1000"], "budget of 1000 spent"),
+    (["--org", "4200H", "--max-tstates", "1000"], "budget of 1000 spent"),
     ([], "--org is required"),
-    (["--org", "4200", "--machine", "model1", "--card", "99H"], "low three bits"),
-    (["--org", "4200", "--machine", "model1", "--ram", "48"], "Expansion Interface"),
-    (["--org", "4200", "--card", "1"], "only with --machine model1"),
-    (["--org", "0000", "--machine", "model1"], "not inside RAM"),
-    (["--org", "4200", "--machine", "model1", "--rom", "/nonexistent.rom"], "cannot read"),
+    (["--org", "4200H", "--machine", "model1", "--card", "99H"], "low three bits"),
+    (["--org", "4200H", "--machine", "model1", "--ram", "48"], "Expansion Interface"),
+    (["--org", "4200H", "--card", "1"], "only with --machine model1"),
+    (["--org", "0000H", "--machine", "model1"], "not inside RAM"),
+    (["--org", "4200H", "--machine", "model1", "--rom", "/nonexistent.rom"], "cannot read"),
 ])
 def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, argv, message):
     path = write(tmp_path, "loop.bin", bytes([0x18, 0xFE]))      # JR $
@@ -83,7 +83,7 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, argv, message):
 
 
 def test_missing_file(tmp_path, capsys):
-    assert main(["run", str(tmp_path / "nope.bin"), "--org", "4200"]) == 2
+    assert main(["run", str(tmp_path / "nope.bin"), "--org", "4200H"]) == 2
     assert "nope.bin: cannot read" in capsys.readouterr().err
 
 
@@ -91,4 +91,23 @@ def test_bad_address_is_an_argparse_error(tmp_path, capsys):
     path = write(tmp_path, "p.bin", PROGRAM)
     with pytest.raises(SystemExit) as info:
         main(["run", path, "--org", "zz"])
-    assert info.value.code == 2 and "not a hex address" in capsys.readouterr().err
+    assert info.value.code == 2 and "not an address" in capsys.readouterr().err
+
+
+def test_address_forms_agree_with_the_assembler(tmp_path, capsys):
+    path = write(tmp_path, "p.bin", PROGRAM)
+    for org in ("4200H", "0x4200", "$4200", "16896"):
+        result = run_json(capsys, ["run", path, "--org", org, "--machine", "model1"])
+        assert result["cards"][0]["motor_latches"]["base"] == 10, org
+
+
+def test_cmd_written_by_mm5_asm_runs_on_the_model1(tmp_path, capsys):
+    pytest.importorskip("tools.assemble")
+    src = tmp_path / "t.asm"
+    src.write_text("        LD A,0AH\n        OUT (98H),A\n        HALT\n        END 5200H\n")
+    cmd = tmp_path / "t.cmd"
+    assert main(["asm", str(src), "--org", "5200H", "--format", "cmd", "-o", str(cmd)]) == 0
+    capsys.readouterr()
+    result = run_json(capsys, ["run", str(cmd), "--machine", "model1"])
+    assert result["cards"][0]["motor_latches"]["base"] == 10
+    assert result["tstates"] == 7 + 11 + 4          # LD A,n / OUT (n),A / HALT
