@@ -226,3 +226,19 @@ def test_state_summary_for_json():
     assert state["motor_latches"]["base"] == 0x0A and state["windings_energised"]["base"] == 0x0A
     assert state["ports"] == list(range(152, 160)) and state["jumper"] == "E1-E2"
     assert state["aux_input"] == 15
+
+
+def test_vi_e_gating_exhaustively_over_all_16_latch_values():
+    """Never both windings of a pair; a pattern without a clash drives exactly its bits;
+    an anomaly is reported exactly for the values that are neither Table 16 nor all-off."""
+    for pattern in range(16):
+        card = MiniMoverCard()
+        card.io_write(0x98, pattern, 0)
+        on = card.energised(0)
+        assert on & 0x3 != 0x3 and on & 0xC != 0xC, f"{pattern:X}H: both windings of a pair on"
+        clash_free = pattern & 0x3 != 0x3 and pattern & 0xC != 0xC
+        assert (on == pattern) == clash_free, f"{pattern:X}H -> {on:X}H"
+        expected_anomaly = pattern != 0 and pattern not in TABLE_16
+        assert bool(card.anomalies) == expected_anomaly, f"{pattern:X}H anomaly report wrong"
+    # The clash-free values are exactly Table 16 plus all-off.
+    assert sorted(p for p in range(16) if p & 3 != 3 and p & 0xC != 0xC) == sorted(TABLE_16 + [0])
