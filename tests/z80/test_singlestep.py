@@ -132,9 +132,16 @@ def test_real_core_t_state_error_is_reported(conformance):
     """The real core, made one T-state slow, must fail on a real file."""
     from emu.z80.cpu import Z80
 
-    class SlowZ80(Z80):
+    class SlowZ80:
+        """The real core behind a step() that reports one T-state too many."""
+
+        def __init__(self, bus):
+            self.cpu = Z80(bus)
+            self.get_state = self.cpu.get_state
+            self.set_state = self.cpu.set_state
+
         def step(self):
-            return super().step() + 1
+            return self.cpu.step() + 1
 
     results = run_file(conformance / "singlestep" / "00.json.gz", SlowZ80)
     assert results and all(("tstates", 4, 5) in r.differences for r in results)
