@@ -79,6 +79,36 @@ def test_tstates_match_singlestep(conformance, name):
     assert not mismatches, f"{decoded.text}: " + "; ".join(mismatches[:5])
 
 
+JUMPS = {"JP", "JR", "DJNZ", "CALL", "RET", "RETI", "RETN", "RST", "HALT"}
+
+
+@pytest.mark.parametrize("name", _files())
+def test_lengths_match_singlestep(conformance, name):
+    """Where an instruction does not jump, PC advances by the table's length."""
+    tests = json.loads(gzip.decompress((Path(conformance) / "singlestep" / name).read_bytes()))
+    checked = 0
+    for test in tests:
+        mem = _memory(test["initial"])
+        pc = test["initial"]["pc"]
+        decoded = isa.decode(mem, pc)
+        length = decoded.length
+        enc = decoded.encoding
+        if enc is None:  # ignored prefix: then the opcode after it
+            decoded = isa.decode(mem, pc + 1)
+            length += decoded.length
+            enc = decoded.encoding
+        if enc.mnemonic in JUMPS:
+            continue
+        if enc.mnemonic in isa.BLOCK.values() and test["final"]["pc"] == pc:
+            continue  # repeating
+        assert test["final"]["pc"] == (pc + length) & 0xFFFF, (
+            f"{test['name']}: {decoded.text} is {length} bytes, SingleStepTests moved PC "
+            f"by {(test['final']['pc'] - pc) & 0xFFFF}")
+        checked += 1
+    if enc.mnemonic not in JUMPS and enc.mnemonic not in isa.BLOCK.values():
+        assert checked == len(tests)
+
+
 def test_every_conformance_file_is_checked(conformance):
     """Guard: the parametrisation above really covers the whole folder."""
     assert len(_files()) == len(list((Path(conformance) / "singlestep").glob("*.json.gz"))) > 1500
