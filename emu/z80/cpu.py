@@ -1109,8 +1109,8 @@ class Z80:
         self.bus = bus
         core = _build(bus)
         self._core = core
-        self.step: Callable[[], int] = core["step"]
-        self.run: Callable[[int], str] = core["run"]
+        self._step: Callable[[], int] = core["step"]
+        self._run: Callable[[int], str] = core["run"]
         self._get_state = core["get_state"]
         self._set_state = core["set_state"]
         self._get_tstates = core["get_tstates"]
@@ -1119,8 +1119,23 @@ class Z80:
         self._get_int_line = core["get_int_line"]
         self._set_int_data = core["set_int_data"]
         self._get_int_data = core["get_int_data"]
-        self.nmi: Callable[[], None] = core["request_nmi"]
+        self._request_nmi: Callable[[], None] = core["request_nmi"]
         self._is_halted = core["is_halted"]
+
+    # -- execution ---------------------------------------------------------
+    def step(self) -> int:
+        """Execute one instruction, accept one pending interrupt, or spend
+        one HALT NOP cycle (4 T); return the T-states taken."""
+        return self._step()
+
+    def run(self, until: int) -> str:
+        """Run whole instructions until tstates >= until ('until') or a HALT
+        instruction has been executed ('halt')."""
+        return self._run(until)
+
+    def nmi(self) -> None:
+        """An edge on /NMI: accepted at the next instruction boundary."""
+        self._request_nmi()
 
     # -- state -----------------------------------------------------------
     def get_state(self) -> dict:
