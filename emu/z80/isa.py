@@ -387,6 +387,9 @@ def _build_index():
 #: ED no-ops), in table order.
 BY_MNEMONIC = _build_index()
 
+#: (mnemonic, operand kinds) -> the one encoding that text assembles to.
+BY_PATTERN = {(e.mnemonic, e.operands): e for encs in BY_MNEMONIC.values() for e in encs}
+
 
 def lookup(memory, addr: int) -> Encoding | None:
     """The encoding at ``addr``, or None for an ignored DD/FD prefix."""

@@ -53,6 +53,8 @@ def test_assemblable_encodings_are_unique():
             key = (enc.mnemonic, enc.operands)
             assert key not in seen, f"{enc.describe()}: {enc.key.hex()} and {seen[key].key.hex()}"
             seen[key] = enc
+    assert isa.BY_PATTERN == seen
+    assert isa.BY_PATTERN[("LD", ("(IX+d)", "n"))].key == bytes([0xDD, 0x36])
 
 
 @pytest.mark.parametrize("operand_byte,word", [(0x12, 0x1234), (0x80, 0xFFFF), (0x7F, 0x0000),
