@@ -124,9 +124,23 @@ def format_value(value: Any) -> str:
     return str(value)
 
 
+# F's bits, 7..0 (Zilog manual; 5 and 3 are the undocumented copies of
+# result bits 5 and 3, often called Y and X).
+FLAG_NAMES = ("S", "Z", "5", "H", "3", "PV", "N", "C")
+
+
 def format_difference(difference: tuple[str, Any, Any]) -> str:
+    """One line: hex for values, decimal for T-state counts, and for F the
+    names of the flag bits that differ."""
     name, expected, got = difference
-    return f"{name}: expected {format_value(expected)}, got {format_value(got)}"
+    if "tstate" in name:
+        return f"{name}: expected {expected}, got {got}"
+    text = f"{name}: expected {format_value(expected)}, got {format_value(got)}"
+    if name == "f" and isinstance(expected, int) and isinstance(got, int):
+        differing = expected ^ got
+        bits = [flag for bit, flag in zip(range(7, -1, -1), FLAG_NAMES) if differing >> bit & 1]
+        text += f" (flags differing: {' '.join(bits)})"
+    return text
 
 
 # ---------------------------------------------------------------- loading

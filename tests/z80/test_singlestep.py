@@ -208,3 +208,11 @@ def test_cli_prints_failures_and_summary(conformance, capsys):
     lines = capsys.readouterr().out.splitlines()
     assert lines[-1] == "100 passed, 0 failed", lines[-12:]
     assert status == 0
+
+
+def test_difference_lines_name_the_field_in_hex():
+    assert format_difference(("f", 0x2C, 0x0C)) == "f: expected 0x2c, got 0x0c (flags differing: 5)"
+    assert format_difference(("wz", 0x10F0, 0x5EC)) == "wz: expected 0x10f0, got 0x05ec"
+    assert format_difference(("tstates", 22, 21)) == "tstates: expected 22, got 21"
+    assert format_difference(("port[0]", (0x17A0, 0xAA, "w"), None)) == (
+        "port[0]: expected (0x17a0, 0xaa, w), got none")
