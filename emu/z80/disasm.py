@@ -14,8 +14,22 @@ ADDRESS_SPACE = 0x10000
 
 
 def disassemble_one(memory, addr: int) -> Decoded:
-    """Decode the instruction at ``addr`` of a 64K memory (bytes/bytearray)."""
-    return decode(memory, addr)
+    """The instruction the CPU executes at ``addr`` of a 64K memory.
+
+    Like :func:`emu.z80.isa.decode`, except that a DD/FD prefix the next
+    opcode ignores is taken together with that opcode, as the CPU (and
+    SingleStepTests, e.g. ``dd_00`` = 8 T) runs them: ``DEFB 0DDH,00H``,
+    4 T more than the opcode alone.  A prefix followed by another DD/FD stays
+    on its own (4 T).
+    """
+    d = decode(memory, addr)
+    if d.encoding is not None or memory[(addr + 1) & 0xFFFF] in (0xDD, 0xFD):
+        return d
+    inner = decode(memory, addr + 1)
+    data = d.data + inner.data
+    taken = None if inner.tstates_taken is None else d.tstates + inner.tstates_taken
+    return Decoded(d.addr, len(data), data, defb_text(data), d.tstates + inner.tstates, taken,
+                   None, f"{d.note}: {inner.text}", inner.fields)
 
 
 def disassemble(data: bytes, org: int = 0, length: int | None = None) -> list[Decoded]:
@@ -31,7 +45,7 @@ def disassemble(data: bytes, org: int = 0, length: int | None = None) -> list[De
     out = []
     addr = org
     while addr < end:
-        d = decode(memory, addr)
+        d = disassemble_one(memory, addr)
         if addr + d.length > end:
             rest = bytes(memory[addr:end])
             d = Decoded(addr, len(rest), rest, defb_text(rest), 0, None, None,

@@ -53,3 +53,14 @@ def test_mm5_disasm(tmp_path, capsys):
         "70BA  08        EX AF,AF'", "70BB  09        ADD HL,BC"]
     assert mm5_main(["disasm", str(tmp_path / "missing.bin")]) == 2
     assert "cannot read" in capsys.readouterr().err
+
+
+def test_ignored_prefix_goes_with_its_opcode():
+    memory = bytearray(65536)
+    memory[0:3] = bytes([0xDD, 0x20, 0xFE])  # DD + JR NZ: 4 T more, both counts
+    d = disassemble_one(memory, 0)
+    assert (d.length, d.tstates, d.tstates_taken) == (3, 4 + 7, 4 + 12)
+    assert d.text == "DEFB 0DDH,20H,0FEH" and d.note == "IX prefix ignored by the next opcode: JR NZ,0001H"
+    assert assemble_source(f" {d.text}\n END\n").code == bytes(memory[0:3])
+    memory[0:3] = bytes([0xFD, 0xDD, 0x09])  # a prefix before a prefix stays alone
+    assert [x.text for x in disassemble(bytes(memory[0:3]))] == ["DEFB 0FDH", "ADD IX,BC"]
