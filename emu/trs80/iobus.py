@@ -39,6 +39,9 @@ class IOBus:
         self._devices: list[IODevice | None] = [None] * PORT_COUNT
         self.unclaimed_writes: list[tuple[int, int, int]] = []
         self.unclaimed_reads = 0
+        #: When a list (a tracer sets it), every access is appended to it as
+        #: (direction 'r' or 'w', 8-bit port, value, tstate); None costs nothing.
+        self.traffic: list[tuple[str, int, int, int]] | None = None
 
     def attach(self, device: IODevice, ports: Iterable[int]) -> None:
         """Give ``device`` the 8-bit ``ports``; any port already claimed is an error."""
@@ -70,8 +73,12 @@ class IOBus:
         device = self._devices[port & 0xFF]
         if device is None:
             self.unclaimed_reads += 1
-            return OPEN_BUS
-        return device.io_read(port & 0xFF, tstate) & 0xFF
+            value = OPEN_BUS
+        else:
+            value = device.io_read(port & 0xFF, tstate) & 0xFF
+        if self.traffic is not None:
+            self.traffic.append(("r", port & 0xFF, value, tstate))
+        return value
 
     def io_write(self, port: int, value: int, tstate: int) -> None:
         device = self._devices[port & 0xFF]
@@ -79,6 +86,8 @@ class IOBus:
             self.unclaimed_writes.append((port & 0xFF, value, tstate))
         else:
             device.io_write(port & 0xFF, value, tstate)
+        if self.traffic is not None:
+            self.traffic.append(("w", port & 0xFF, value, tstate))
 
 
 class CassettePortFF:

@@ -118,6 +118,15 @@ class Model1:
         nmigate; xtrs trs_reset_button_interrupt), taken at the next instruction boundary."""
         self.cpu.nmi()
 
+    def step(self) -> int:
+        """Execute one instruction (firing any scheduled event that is due), as a
+        tracer or debugger wants it; returns the T-states it took."""
+        taken = self.cpu.step()
+        next_event = self.scheduler.next_tstate()
+        if next_event is not None and next_event <= self.cpu.tstates:
+            self.scheduler.fire_due(self.cpu.tstates)
+        return taken
+
     def run_until(self, until: int, stop_on_halt: bool = True) -> str:
         """Run to absolute T-state ``until`` (returns 'until') or a HALT ('halt')."""
         cpu, scheduler = self.cpu, self.scheduler
@@ -187,12 +196,8 @@ class Model1:
                 raise UserError(f"the routine at {addr:04X}H executed HALT at "
                                 f"{(now['pc'] - 1) & 0xFFFF:04X}H instead of returning")
         else:
-            scheduler = self.scheduler
             while cpu.tstates < limit:
-                cpu.step()
-                next_event = scheduler.next_tstate()
-                if next_event is not None and next_event <= cpu.tstates:
-                    scheduler.fire_due(cpu.tstates)
+                self.step()
                 now = cpu.get_state()
                 if now["pc"] == return_pc and now["sp"] == caller_sp:
                     return cpu.tstates - start
