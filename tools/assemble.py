@@ -458,7 +458,10 @@ class Assembler:
     def __init__(self, text: str, filename: str, defines: dict | None, org: int,
                  data_org: int | None):
         self.filename = filename
-        self.lines = text.splitlines()
+        # line numbers as an editor counts them (str.splitlines would also
+        # split at form feeds and other control characters)
+        lines = text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
+        self.lines = lines[:-1] if lines and lines[-1] == "" else lines
         self.org = org
         self.data_org_option = data_org
         self.defines = {}
