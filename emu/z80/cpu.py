@@ -224,12 +224,12 @@ class _Ctx:
     def prefix(self) -> str:
         return "" if self.xy is None else ("DD " if self.xy == "ix" else "FD ")
 
-    def mem_operand(self, disp_at: int) -> tuple[str, str, str]:
-        """(mnemonic, statement computing `ea`, extra T) for (HL) or (IX+d)."""
+    def mem_operand(self, disp_at: int) -> tuple[str, str]:
+        """(mnemonic, statement computing `ea`) for (HL), or for (IX+d) with
+        the displacement at PC+disp_at (WZ = IX+d, Undocumented Z80 §4.1)."""
         if self.xy is None:
-            return "(HL)", "ea = h << 8 | l", ""
-        return (f"({self.xy.upper()}+d)",
-                f"ea = wz = ({self.xy} + DISP({disp_at})) & 0xFFFF", "")
+            return "(HL)", "ea = h << 8 | l"
+        return f"({self.xy.upper()}+d)", f"ea = wz = ({self.xy} + DISP({disp_at})) & 0xFFFF"
 
 
 # ---------------------------------------------------------------------------
@@ -259,7 +259,7 @@ def _gen_loads(src: _Source, ctx: _Ctx) -> None:
             if opcode == 0x76:
                 continue                                   # HALT
             if dst_code == 6 or src_code == 6:
-                mem, ea_stmt, _ = ctx.mem_operand(p + 1)
+                mem, ea_stmt = ctx.mem_operand(p + 1)
                 # with (IX+d) the other operand is the real H/L (Undocumented Z80 §3.4)
                 if src_code == 6:
                     dst = _REG8[dst_code]
@@ -279,7 +279,7 @@ def _gen_loads(src: _Source, ctx: _Ctx) -> None:
     for code in range(8):
         opcode = 0x06 | code << 3
         if code == 6:
-            mem, ea_stmt, _ = ctx.mem_operand(p + 1)
+            mem, ea_stmt = ctx.mem_operand(p + 1)
             n_at = p + 2 if ctx.xy else 1
             body = f"{ea_stmt}\nWRITE(ea, ARG({n_at}))\nNEXT({n_at + 1})\nreturn {19 if ctx.xy else 10}"
             src.handler(ctx.table, opcode, ctx.prefix + f"LD {mem},n", body)
@@ -388,7 +388,7 @@ def _gen_alu(src: _Source, ctx: _Ctx) -> None:
         for s in range(8):
             opcode = 0x80 | op_code << 3 | s
             if s == 6:
-                mem, ea_stmt, _ = ctx.mem_operand(p + 1)
+                mem, ea_stmt = ctx.mem_operand(p + 1)
                 body = f"{ea_stmt}\nv = READ(ea)\n{code}\nFLAGS_WRITTEN\nNEXT({p + 2 if ctx.xy else 1})\nreturn {19 if ctx.xy else 7}"
                 src.handler(ctx.table, opcode, ctx.prefix + mnem + mem, body)
                 continue
@@ -419,7 +419,7 @@ def _gen_incdec(src: _Source, ctx: _Ctx) -> None:
         for code in range(8):
             opcode = opbase | code << 3
             if code == 6:
-                mem, ea_stmt, _ = ctx.mem_operand(p + 1)
+                mem, ea_stmt = ctx.mem_operand(p + 1)
                 body = (f"{ea_stmt}\nv = (READ(ea) {delta}) & 0xFF\nWRITE(ea, v)\nf = (f & 0x01) | {table}[v]\n"
                         f"FLAGS_WRITTEN\nNEXT({p + 2 if ctx.xy else 1})\nreturn {23 if ctx.xy else 11}")
                 src.handler(ctx.table, opcode, ctx.prefix + f"{name} {mem}", body)
@@ -575,7 +575,7 @@ def _gen_prefixes(src: _Source) -> None:
             src.handler(xy, opcode, f"{pre} {opcode:02X} (prefix ignored)", "r -= 1\nNEXT(1)\nreturn 4")
 
 
-def _fill_passthrough(src: _Source, base_defs_names: list) -> None:
+def _fill_passthrough(src: _Source) -> None:
     """DD/FD followed by an opcode that does not involve HL: the prefix costs
     4 T and the unprefixed instruction runs (Undocumented Z80 §3.5).  The
     prefix's 4 T are added to t around the call so that a port access inside
@@ -887,33 +887,40 @@ _CORE_TAIL = '''
         """Interrupt response at an instruction boundary; returns its T-states.
 
         NMI: 11 T = 5,3,3, PC -> 0066H, IFF1 reset, IFF2 kept.
-        INT: IFF1 = IFF2 = 0; IM 0 executes the byte on the data bus, which
-        must be an RST (13 T = 6,3,3, two wait states in the INTA M1);
-        IM 1: RST 38H, 13 T; IM 2: the vector at I:int_data, 19 T = 7,3,3,3,3
-        (Zilog manual, "Interrupt Response").  If the interrupted instruction
-        was LD A,I or LD A,R, its P/V flag reads 0 (NMOS erratum).
+        INT: IFF1 = IFF2 = 0; IM 0 executes the byte on the data bus as an
+        instruction, its M1 (the INTA cycle) lengthened by two wait states
+        (RST p: 13 T = 6,3,3); IM 1: RST 38H, 13 T; IM 2: the vector at
+        I:int_data, 19 T = 7,3,3,3,3 (Zilog manual, "Interrupt Response").
+        If the interrupted instruction was LD A,I or LD A,R, its P/V flag
+        reads 0 (NMOS erratum; Undocumented Z80 Documented, LD A,I).
+
+        IM 0 runs the unprefixed handler for int_data with PC one below the
+        interrupted address, so the handler's own PC step lands on it (an RST
+        pushes the interrupted address).  The bus supplies one byte only:
+        an instruction with operands would take them from memory at PC.
         """
         nonlocal pc, sp, wz, r, f, iff1, iff2, halted, nmi_pending, q_at
         if p_at == r:
             f &= 0xFB
         halted = False
         r += 1
-        PUSH(pc)
         if nmi_pending:
             nmi_pending = False
             iff1 = 0
+            PUSH(pc)
             pc = wz = 0x66
             return 11
         iff1 = iff2 = 0
+        if im == 0:
+            pc = (pc - 1) & 0xFFFF
+            return base_ops[int_data & 0xFF]() + 2
+        PUSH(pc)
         if im == 2:
             vector = ireg << 8 | (int_data & 0xFF)
             v2 = (vector + 1) & 0xFFFF
             pc = wz = READ(vector) | READ(v2) << 8
             return 19
-        if im == 1:
-            pc = wz = 0x38
-            return 13
-        pc = wz = int_data & 0x38      # IM 0: RST p on the data bus
+        pc = wz = 0x38                 # IM 1
         return 13
 
     def run(until):
@@ -1040,7 +1047,7 @@ def _generate() -> tuple[str, dict[str, list[str]]]:
     missing = [f"{op:02X}" for op in range(256) if src.tables["base"][op] is None]
     if missing:
         raise AssertionError("unprefixed opcodes not generated: " + " ".join(missing))
-    _fill_passthrough(src, [])
+    _fill_passthrough(src)
     _gen_cb(src)
     _gen_xycb(src)
     _gen_ed(src)
@@ -1207,3 +1214,9 @@ class Z80:
         if name in STATE_FIELDS:
             return self._get_state()[name]
         raise AttributeError(name)
+
+
+if __name__ == "__main__":
+    # The generated handlers and tables, each table entry commented with its
+    # opcode and mnemonic: python -m emu.z80.cpu | less
+    print(GENERATED_SOURCE)

@@ -235,3 +235,15 @@ def test_interrupt_after_ld_a_i_reads_pv_clear():
     cpu.step()
     cpu.step()
     assert cpu.get_state()["f"] & 0x04
+
+
+def test_im0_executes_a_single_byte_instruction_from_the_bus():
+    # IM 0 with a non-RST byte: the instruction runs with two extra wait
+    # states in the INTA M1 (Zilog manual, Mode 0); INC A is 4 T -> 6 T.
+    cpu, _bus = make_cpu(bytes([NOP] * 4), im=0, iff1=1, iff2=1, a=0x41)
+    cpu.int_data = 0x3C                 # INC A
+    cpu.int_line = True
+    assert cpu.step() == 6
+    state = cpu.get_state()
+    assert state["a"] == 0x42 and state["pc"] == ORG and state["sp"] == STACK
+    assert (state["iff1"], state["iff2"]) == (0, 0)
