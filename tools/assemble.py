@@ -66,8 +66,10 @@ DIRECTIVES = {
     "END", "ENTRY", "PUBLIC", "GLOBAL", "EXT", "EXTRN", "EXTERNAL",
     "REL", "CSEG", "DATA", "DSEG", "ASEG", "COMMON",
     "TITLE", "SUBTTL", "PAGE", "EJECT", "NAME", "LIST", "NOLIST", ".Z80",
+    ".TITLE", ".LIST", ".XLIST", ".SALL", ".XALL", ".LALL",
 }
-IGNORED_DIRECTIVES = {"TITLE", "SUBTTL", "PAGE", "EJECT", "NAME", "LIST", "NOLIST", ".Z80"}
+IGNORED_DIRECTIVES = {"TITLE", "SUBTTL", "PAGE", "EJECT", "NAME", "LIST", "NOLIST", ".Z80",
+                      ".TITLE", ".LIST", ".XLIST", ".SALL", ".XALL", ".LALL"}
 SYMBOL_DIRECTIVES = {"EQU", "DEFL", "="}
 
 
@@ -484,9 +486,24 @@ class Assembler:
         sym = self.symbols.get(name)
         return None if sym is None else sym.value
 
+    def here(self) -> Value:
+        """The location counter as a value (``$``, and a label's value)."""
+        loc = self.segments[self.current].loc
+        if self.current == CODE and self.aseg:
+            return Value(self.org + loc, ABSOLUTE)
+        return Value(loc, self.current)
+
+    def mark_line(self, listed: ListingLine) -> None:
+        """Give a listing line the current address (absolute under ASEG)."""
+        loc = self.segments[self.current].loc
+        if self.current == CODE and self.aseg:
+            listed.segment, listed.addr = ABSOLUTE, self.org + loc
+        else:
+            listed.segment, listed.addr = self.current, loc
+
     def evaluate(self, f: Field) -> Value:
         seg = self.segments[self.current]
-        ev = Evaluator(self.lookup, Value(seg.loc, self.current), self.final)
+        ev = Evaluator(self.lookup, self.here(), self.final)
         try:
             return ev.evaluate(f.text, f.col)
         except ExprError as exc:
@@ -536,6 +553,7 @@ class Assembler:
     def pass_(self):
         self.segments = {CODE: Segment(), DATA: Segment()}
         self.current = CODE
+        self.aseg = False  # ASEG: the code segment's symbols are absolute
         self.listing: list[ListingLine] = []
         self.entry_names: list[tuple[Field, int]] = []
         self.end_value: Value | None = None
@@ -562,10 +580,10 @@ class Assembler:
         op = stmt.op.text if stmt.op else None
         seg = self.segments[self.current]
         if stmt.label is not None and op not in SYMBOL_DIRECTIVES:
-            self.define(stmt.label, Value(seg.loc, self.current), "label", line_no)
+            self.define(stmt.label, self.here(), "label", line_no)
         if op is None:
             if stmt.label is not None:
-                listed.segment, listed.addr = self.current, seg.loc
+                self.mark_line(listed)
             return
         op = MNEMONIC_ALIASES.get(op, op)
         if op in DIRECTIVES:
@@ -574,7 +592,7 @@ class Assembler:
         if op not in isa.BY_MNEMONIC:
             raise AsmError(stmt.op.col, f"unknown mnemonic {stmt.op.text}")
         data, relocs = self.instruction(op, stmt)
-        listed.segment, listed.addr = self.current, seg.loc
+        self.mark_line(listed)
         listed.data, listed.relocations = data, relocs
         self.emit(data, stmt.op.col)
 
@@ -620,11 +638,15 @@ class Assembler:
             return
         if op in IGNORED_DIRECTIVES:
             return
-        if op in ("REL", "CSEG", "DATA", "DSEG"):
+        if op in ("REL", "CSEG", "DATA", "DSEG", "ASEG"):
             need(not ops, "no operands")
-            self.current = CODE if op in ("REL", "CSEG") else DATA
+            self.current = DATA if op in ("DATA", "DSEG") else CODE
+            if op != "DATA" and op != "DSEG":
+                # ASEG (M80): code at absolute addresses from --org / ORG;
+                # its labels are absolute, so nothing in it is relocated
+                self.aseg = op == "ASEG"
             return
-        if op in ("ASEG", "COMMON", "EXT", "EXTRN", "EXTERNAL"):
+        if op in ("COMMON", "EXT", "EXTRN", "EXTERNAL"):
             raise AsmError(opcol, f"{op} is not supported (one module: code and data "
                                   "segments only)")
         if op in ("ENTRY", "PUBLIC", "GLOBAL"):
@@ -662,7 +684,7 @@ class Assembler:
                 raise AsmError(ops[0].col, "DEFS size must be defined before it is used")
             if size < 0 or size > ADDRESS_SPACE:
                 raise AsmError(ops[0].col, f"DEFS size {size} out of range 0..65536")
-            listed.segment, listed.addr = self.current, seg.loc
+            self.mark_line(listed)
             listed.value = Value(size)
             if len(ops) == 2:
                 fill = self.byte_value(ops[1])
@@ -683,7 +705,8 @@ class Assembler:
                     out += body.encode("latin-1")
                 else:
                     out.append(self.byte_value(f))
-            listed.segment, listed.addr, listed.data = self.current, seg.loc, bytes(out)
+            self.mark_line(listed)
+            listed.data = bytes(out)
             self.emit(bytes(out), opcol)
             return
         if op in ("DEFW", "DW"):
@@ -696,13 +719,13 @@ class Assembler:
                 if v.known and v.segment != ABSOLUTE:
                     relocs.append((len(out), v.segment))
                 out += bytes([value & 0xFF, (value >> 8) & 0xFF])
-            listed.segment, listed.addr = self.current, seg.loc
+            self.mark_line(listed)
             listed.data, listed.relocations = bytes(out), relocs
             self.emit(bytes(out), opcol)
             return
         if op == "END":
             need(len(ops) <= 1, "at most one address")
-            listed.segment, listed.addr = self.current, seg.loc
+            self.mark_line(listed)
             if ops:
                 v = self.evaluate(ops[0])
                 if self.final and v.segment == DATA:
@@ -868,8 +891,8 @@ class Assembler:
                   DATA: bytearray(data_seg.image[:data_size])}
         for line in self.listing:
             for pos, seg in line.relocations:
-                img = images[line.segment]
-                at = line.addr + pos
+                img = images[DATA if line.segment == DATA else CODE]
+                at = line.addr + pos - (org if line.segment == ABSOLUTE else 0)
                 word = (img[at] | img[at + 1] << 8) + base[seg]
                 img[at], img[at + 1] = word & 0xFF, (word >> 8) & 0xFF
         symbols, symbol_segments = {}, {}

@@ -50,6 +50,15 @@ def test_relocation_rules():
     assert [(line, off, seg) for line, off, seg in p.relocations()] == [(5, 3, 1), (9, 6, 2)]
 
 
+def test_aseg_labels_are_absolute():
+    p = assemble_source(" ASEG\n ORG 100H\nS: LD A,HIGH S\n LD HL,S\n DATA\nV: DEFS 1\n ASEG\n"
+                        " LD (V),A\n END S\n", org=0x100)
+    assert p.code == bytes([0x3E, 0x01, 0x21, 0x00, 0x01, 0x32, 0x08, 0x01])
+    assert p.symbol_segments["S"] == (0x100, 0) and p.entry == 0x100
+    rows = [line.render()[0][:16].rstrip() for line in p.listing if line.data]
+    assert rows == ["0100  3E01", "0102  210001", '0105  320000"']
+
+
 def test_data_org_option():
     p = assemble_source(" LD HL,(V)\n DATA\nV: DEFS 2\n END\n", org=0x7000, data_org=0x8000)
     assert p.code == bytes([0x2A, 0x00, 0x80]) and p.data_org == 0x8000 and p.data_size == 2
@@ -123,7 +132,7 @@ def test_condition_names_can_be_symbols():
     (" DATA\nD1: DEFS 1\n REL\n JR D1", "t.asm:4:5: relative jump from the code-relative segment to a data-relative address"),
     (" ORG 10H", "t.asm:1:6: ORG 0010H lies below the code origin 7000H (--org)"),
     ("B EQU 1", "t.asm:1:1: B is a register name, not a symbol"),
-    (" ASEG", "t.asm:1:2: ASEG is not supported (one module: code and data segments only)"),
+    (" COMMON", "t.asm:1:2: COMMON is not supported (one module: code and data segments only)"),
 ])
 def test_error_messages(src, message):
     org = 0x7000 if "ORG" in src else 0
