@@ -180,7 +180,7 @@ TABP    DEFB    1,5,4,6,2,0AH,8,9
 ;  0029  (0000)              (000C)          DEFS 2*6: next address 000E"
 ;  0036  $                   ;               comment line
 ;  0038  AF1,BC1,DE1,HL1     AF',BC',DE',HL' the OCR reads every ' as 1
-;  0044/5 DIRCEI] DELCIJ     DIRC[I] DEL[I]  comment text
+;  0044/5 DIRCEI] DELCIJ     DIRC[I] DEL[I]  comment text (also 0069 DIRC(I))
 ;  0050  HL, O               HL,0            210000
 ;  0056  ITI A. D            LD A,D          7A
 ;  0063  1 1 A,E             LD A,E          7B (address 0010' is 001C')

@@ -99,7 +99,8 @@ class Encoding:
         return bool(self.mnemonic) and self.mirror_of is None
 
     def describe(self, fields: dict | None = None) -> str:
-        """Zilog text; with ``fields`` (kind -> value) the operands filled in."""
+        """Zilog text; with ``fields`` (kind -> value, as :func:`decode`
+        returns them: ``e`` is the jump's target address) the operands filled in."""
         ops = []
         for kind in self.operands:
             if fields is not None and kind in FIELD_SIZE:
