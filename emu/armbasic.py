@@ -1,0 +1,451 @@
+"""The host side of @STEP: what ARMBASIC did around the Table 17 driver.
+
+ARMBASIC (Section VII) evaluated ``@STEP D,J1,...,J6``, wrote the delay count
+CONT and the six step counts DEL[0..5] into the driver's data segment and
+CALLed STEP (Section XI-C).  :class:`StepRunner` does the same on an emulated
+TRS-80 Model I, running the driver's own bytes:
+
+1. ``asm/driver.asm`` (Table 17) is assembled with ``PORT`` defined through
+   the assembler's command-line definitions: 98H for arm 1, B8H for arm 2
+   (VI-B: J1 at E1-E2 / E1-E3; VII-E: ``@ARM 1`` / ``@ARM 2`` address ports
+   152 / 184).  ``as_listed=True`` keeps the listing's ``PORT EQU 0C8H``,
+   whose ports C8H-CDH no card jumpered as VI-B says answers
+   (docs/driver.md section 8, item 1).
+2. The code, its data segment (right after the code, as the assembler places
+   it), a four-byte call stub ``CALL STEP / HALT`` and a six-byte stack are
+   loaded into RAM at ``load_address``.  The default is the top 256-byte block
+   of RAM -- 7F00H on a 16K machine -- because ARMBASIC relocated itself to
+   the top of memory in 256-byte blocks (VII-G).  The 6 bytes of stack are
+   exactly what the listing's comment asks for: "STACK IS THREE DEEP
+   (INCLUDING RETURN ADDRESS OF THE CALL TO THIS SUBROUTINE)" (Table 17
+   l.40; docs/driver.md section 8, item 9).  A placement that does not fit
+   in RAM is a one-line :class:`UserError`.
+3. Each call writes CONT and DEL through the assembler's symbol table
+   (``CONT``, ``ARRAY`` + 2i), starts the CPU at the stub and runs it to the
+   stub's HALT with a T-state budget computed from the step counts and CONT
+   (an upper bound on the driver's path lengths, so a wrong program can never
+   hang the run: :class:`emu.errors.BudgetExceeded`).
+4. The machine, the card and the arm live as long as the runner: the PHASE
+   bytes in the data segment and the arm's rotors carry over from one @STEP
+   to the next, as they did on the real TRS-80 between BASIC statements.
+
+Times: the Z-80's T-state count runs on from call to call (no wall clock).
+The stub's ``CALL STEP`` takes 17 T (Zilog UM0080; SingleStepTests cd.json),
+so STEP's first T-state is the stub's start + 17; a call's ``tstates`` run
+from there to the end of the driver's ``RET Z`` (the stub's HALT is not
+counted).  Between calls nothing else runs: the next call's stub starts at
+the T-state the previous RET ended (ARMBASIC's own interpretation time is
+not modelled).
+
+The @STEP rules of VII-A that are ARMBASIC's and not the driver's:
+
+* a truncated list of joints means zeros;
+* J6 is compensated for J3 (IV-C: the elbow's cable changes the hand
+  opening): DEL[5] = J6 + ELBOW_TO_HAND_COUPLING x J3 (the arm model's
+  coupling, peripherals/arm.py), so an elbow move leaves the hand as it was;
+* D is turned into CONT by :func:`emu.driver_model.cont_for_delay` -- the
+  CONT whose pass period with one motor stepping is nearest 1.2 + 0.03 D ms
+  (CONT = round(23.496 + 2.04702 D), docs/driver.md section 7); D is
+  0..32003.  A caller may give CONT directly instead.
+
+The arm's rotors start at Table 16 state 0 (pattern 1), which is what the
+driver's never-initialised PHASE bytes (zeros in the assembler's image)
+assume, so the first step of each motor is one half-step (docs/driver.md
+section 8, item 7).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+
+from emu import driver_model as dm
+from emu.errors import UserError
+from emu.trs80.clock import CLOCK_HZ
+
+MOTORS = 6
+JOINT_NAMES = ("J1", "J2", "J3", "J4", "J5", "J6")
+MOTOR_LABELS = ("base", "shoulder", "elbow", "wrist right", "wrist left", "hand")
+ELBOW, HAND = 2, 5
+
+#: VI-B / VII-E: the card's base port for ``@ARM 1`` and ``@ARM 2``.
+ARM_PORTS = dict(dm.CARD_PORTS)
+PORT_AS_LISTED = dm.PORT_AS_LISTED
+
+CALL_OPCODE = 0xCD
+HALT_OPCODE = 0x76
+#: CALL nn: 17 T (Zilog UM0080; SingleStepTests cd.json: len(cycles) = 17).
+CALL_TSTATES = 17
+#: HALT: 4 T (SingleStepTests 76.json).
+HALT_TSTATES = 4
+STUB_LENGTH = 4            # CALL STEP (3 bytes) + HALT (1 byte)
+#: Table 17 l.40: "STACK IS THREE DEEP (INCLUDING RETURN ADDRESS ...)".
+STACK_BYTES = 6
+#: VII-G: ARMBASIC relocates to the top of memory in 256-byte blocks.
+RELOCATION_BLOCK = 0x100
+
+STEP_MIN, STEP_MAX = -32768, 32767
+CONT_MIN, CONT_MAX = 0, 0xFFFF
+#: Budget slack on top of the path-length bound (a few instructions' worth).
+BUDGET_SLACK_TSTATES = 256
+
+# Upper bounds of the driver's paths, from docs/driver.md sections 3-6:
+#: STEP to the first ST5 with every count negative and every one a new MAX.
+PREPARE_BOUND_TSTATES = 1860 + MOTORS * (32 + 15)
+#: The final LD A,B / OR C / RET Z (taken).
+FINAL_TEST_TSTATES = 19
+
+
+def default_load_address(ram_end: int) -> int:
+    """The top 256-byte block of RAM (VII-G): 7F00H on a 16K Model I."""
+    return ram_end - RELOCATION_BLOCK
+
+
+def check_step_count(value, name: str) -> int:
+    """One step count as the driver takes it: a 16-bit signed integer."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise UserError(f"{name}: not an integer: {value!r}")
+    value = int(value)
+    if not STEP_MIN <= value <= STEP_MAX:
+        raise UserError(f"{name}: {value} is outside the driver's 16-bit step range "
+                        f"{STEP_MIN}..{STEP_MAX}")
+    return value
+
+
+def check_cont(value, name: str = "CONT") -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise UserError(f"{name}: not an integer: {value!r}")
+    value = int(value)
+    if not CONT_MIN <= value <= CONT_MAX:
+        raise UserError(f"{name}: {value} is outside the driver's 0..65535 "
+                        "(a 16-bit delay count; 0 means 65536 turns)")
+    return value
+
+
+def delay_to_cont(delay) -> int:
+    """ARMBASIC's D -> the driver's CONT (see the module docstring)."""
+    if isinstance(delay, bool) or not isinstance(delay, (int, np.integer)):
+        raise UserError(f"D: not an integer: {delay!r}")
+    delay = int(delay)
+    top = dm.max_delay(1)
+    if not 0 <= delay <= top:
+        raise UserError(f"D: {delay} is outside 0..{top} (VII-A: 1.2 + 0.03 D ms; "
+                        "larger D needs CONT > 65535)")
+    return dm.cont_for_delay(delay)
+
+
+def compensate_hand(joints: Sequence[int], coupling: int) -> list[int]:
+    """VII-A / IV-C: the DEL words for J1..J6, J6 compensated for J3."""
+    sent = list(joints)
+    sent[HAND] = joints[HAND] + coupling * joints[ELBOW]
+    if not STEP_MIN <= sent[HAND] <= STEP_MAX:
+        raise UserError(f"J6: {joints[HAND]} + {coupling} x J3 ({joints[ELBOW]}) = "
+                        f"{sent[HAND]} (the hand compensated for the elbow, VII-A) is "
+                        f"outside the driver's {STEP_MIN}..{STEP_MAX}")
+    return sent
+
+
+def normalise_joints(joints: Sequence) -> list[int]:
+    """A truncated joint list means zeros (VII-A); at most six."""
+    joints = list(joints)
+    if len(joints) > MOTORS:
+        raise UserError(f"@STEP takes at most six joints J1..J6, got {len(joints)}")
+    values = [check_step_count(v, JOINT_NAMES[i]) for i, v in enumerate(joints)]
+    return values + [0] * (MOTORS - len(values))
+
+
+def tstate_budget(del_words: Sequence[int], cont: int) -> int:
+    """An upper bound on one CALL STEP, stub included, from the path lengths.
+
+    M passes (M = the largest magnitude; -32768 counts 32768, the bytes'
+    unsigned view) of at most ``pass_tstates(cont, 6)`` each, the prepare
+    bound, the final test, the CALL and the HALT, plus slack.
+    """
+    passes = max(abs(int(n)) for n in del_words)
+    return (CALL_TSTATES + PREPARE_BOUND_TSTATES + passes * dm.pass_tstates(cont, MOTORS)
+            + FINAL_TEST_TSTATES + HALT_TSTATES + BUDGET_SLACK_TSTATES)
+
+
+def _word(value: int) -> bytes:
+    value &= 0xFFFF
+    return bytes((value & 0xFF, value >> 8))
+
+
+@dataclass
+class StepCall:
+    """One @STEP: what was asked, what was sent, and what the emulator did."""
+
+    index: int                   # 0 for the first call of this runner
+    delay: int | None            # ARMBASIC D (None when CONT was given)
+    cont: int                    # the CONT word written
+    joints: tuple[int, ...]      # J1..J6 as asked
+    del_words: tuple[int, ...]   # DEL[0..5] as written (J6 compensated)
+    start_tstate: int            # absolute T-state of STEP's first T-state
+    tstates: int                 # STEP's first T-state to the end of its RET
+    phase_before: tuple[int, ...]
+    phase_after: tuple[int, ...]
+    #: arm step events of this call (EVENT_DTYPE, absolute ``tstate``)
+    events: np.ndarray
+    #: every motor-latch write of this call: (t from STEP, motor, pattern)
+    latch_writes: list[tuple[int, int, int]] = field(default_factory=list)
+    #: OUTs no device claimed during this call: (port, value, t from STEP)
+    unclaimed_writes: list[tuple[int, int, int]] = field(default_factory=list)
+
+    # -- what the arm did ---------------------------------------------------------------
+    @property
+    def end_tstate(self) -> int:
+        return self.start_tstate + self.tstates
+
+    @property
+    def ms(self) -> float:
+        return self.tstates / CLOCK_HZ * 1000.0
+
+    def event_t(self) -> np.ndarray:
+        """Each step event's T-state counted from STEP's first T-state."""
+        return self.events["tstate"] - self.start_tstate
+
+    @property
+    def steps_made(self) -> list[int]:
+        """Signed half-steps each motor actually turned in this call."""
+        out = [0] * MOTORS
+        for motor in range(MOTORS):
+            out[motor] = int(self.events["moved"][self.events["motor"] == motor].sum())
+        return out
+
+    def _lost(self, flag: str) -> list[int]:
+        out = [0] * MOTORS
+        ev = self.events
+        for motor in range(MOTORS):
+            rows = ev[(ev["motor"] == motor) & ev[flag]]
+            out[motor] = int((np.abs(rows["requested"].astype(np.int64))
+                              - np.abs(rows["moved"].astype(np.int64))).sum())
+        return out
+
+    @property
+    def slipped(self) -> list[int]:
+        """Half-steps lost to speed (Table 3) per motor in this call."""
+        return self._lost("slipped")
+
+    @property
+    def stalled(self) -> list[int]:
+        """Half-steps lost at end stops (Table 2) per motor in this call."""
+        return self._lost("stalled")
+
+    @property
+    def indeterminate(self) -> list[int]:
+        ev = self.events
+        return [int((ev["indeterminate"] & (ev["motor"] == m)).sum()) for m in range(MOTORS)]
+
+    @property
+    def latch_counts(self) -> list[int]:
+        """Latch writes per motor (one per commanded step)."""
+        out = [0] * MOTORS
+        for _, motor, _ in self.latch_writes:
+            out[motor] += 1
+        return out
+
+    @property
+    def dominant_motor(self) -> int | None:
+        """The motor with the largest |DEL| (the first of equals): it steps every pass."""
+        magnitudes = [abs(n) for n in self.del_words]
+        if max(magnitudes) == 0:
+            return None
+        return magnitudes.index(max(magnitudes))
+
+    def intervals(self, motor: int) -> list[int]:
+        """T-states between this motor's consecutive latch writes in this call."""
+        times = [t for t, m, _ in self.latch_writes if m == motor]
+        return [b - a for a, b in zip(times, times[1:])]
+
+    @property
+    def manual_period_ms(self) -> float | None:
+        return None if self.delay is None else dm.manual_delay_ms(self.delay)
+
+    @property
+    def command(self) -> str:
+        """The call as ARMBASIC would have been given it."""
+        joints = list(self.joints)
+        while len(joints) > 1 and joints[-1] == 0:
+            joints.pop()
+        head = str(self.delay) if self.delay is not None else f"CONT={self.cont}"
+        return "@STEP " + ",".join([head] + [str(j) for j in joints])
+
+
+class StepRunner:
+    """A Model I with the Table 17 driver in RAM, a MiniMover-5 card and an arm.
+
+    ``runner.step(D, J1, ..., J6)`` is ``@STEP D,J1,...,J6``;
+    ``runner.step(None, ..., cont=N)`` passes CONT directly;
+    ``runner.call_driver(del_words, cont)`` writes the six DEL words as given
+    (no J6 compensation) and CALLs STEP.  Every call returns a
+    :class:`StepCall`; ``runner.calls`` keeps them all.  ``runner.machine``,
+    ``runner.card``, ``runner.arm`` and ``runner.program`` (the assembled
+    driver, with ``.symbols``) are the parts.
+    """
+
+    def __init__(self, arm_number: int = 1, *, load_address: int | None = None,
+                 load_condition: str = "none", as_listed: bool = False,
+                 ram_kb: int = 16, arm=None) -> None:
+        import asm
+        from emu.trs80.model1 import Model1
+        from peripherals.arm import ELBOW_TO_HAND_COUPLING, NO_SLIP_RATES, MiniMoverArm
+        from peripherals.minimover_card import MiniMoverCard
+        from tools.assemble import assemble_file
+
+        if isinstance(arm_number, bool) or arm_number not in ARM_PORTS:
+            raise UserError(f"arm number {arm_number!r}: choose 1 (J1 E1-E2, ports 98H-9FH "
+                            "= 152-159) or 2 (J1 E1-E3, ports B8H-BFH = 184-191), VII-E")
+        if arm is None and load_condition not in NO_SLIP_RATES:
+            raise UserError(f"load condition {load_condition!r}: choose "
+                            + ", ".join(NO_SLIP_RATES) + " (Table 3)")
+        self.arm_number = arm_number
+        self.as_listed = bool(as_listed)
+        self.card_base = ARM_PORTS[arm_number]
+        self.port = PORT_AS_LISTED if as_listed else self.card_base
+        # 48K needs the Expansion Interface; its heartbeat stays off (the
+        # driver never enables interrupts, and the timing must not depend on it).
+        self.machine = Model1(ram_kb=ram_kb, expansion_interface=ram_kb > 16,
+                              heartbeat=False)
+        ram_end = self.machine.memory.ram_end
+        if load_address is None:
+            load_address = default_load_address(ram_end)
+        self.load_address = self._check_fit(load_address, ram_end)
+        defines = None if as_listed else {"PORT": self.port}
+        self.program = assemble_file(asm.source_path(), defines=defines, org=load_address)
+        image = self.program.flat_image()
+        self.image_length = len(image)
+        self.stub_address = load_address + self.image_length
+        self.stack_top = self.stub_address + STUB_LENGTH + STACK_BYTES   # SP before CALL
+        symbols = self.program.symbols
+        self.step_address = symbols["STEP"]
+        self.cont_address = symbols["CONT"]
+        self.array_address = symbols["ARRAY"]
+        self.phase_address = symbols["ARRAY"] + symbols["PHASE"]
+        self.tabp_address = symbols["TABP"]
+
+        self.coupling = ELBOW_TO_HAND_COUPLING
+        self.arm = arm if arm is not None else MiniMoverArm(load=load_condition)
+        self.load_condition = getattr(self.arm, "load", load_condition)
+        self.card = MiniMoverCard(self.card_base, arm=self.arm)
+        self.machine.attach_card(self.card)
+        self.machine.load(load_address, image)
+        step = self.step_address
+        self.machine.load(self.stub_address,
+                          bytes((CALL_OPCODE, step & 0xFF, step >> 8, HALT_OPCODE)))
+        self.calls: list[StepCall] = []
+
+    # -- placement ----------------------------------------------------------------------
+    @staticmethod
+    def footprint() -> int:
+        """Bytes from the load address: code + data + stub + stack."""
+        return dm.CODE_LENGTH + dm.DATA_LENGTH + STUB_LENGTH + STACK_BYTES
+
+    def _check_fit(self, load_address, ram_end: int) -> int:
+        from emu.trs80.memory_map import RAM_START
+
+        if isinstance(load_address, bool) or not isinstance(load_address, int):
+            raise UserError(f"--load {load_address!r}: not an address")
+        need = self.footprint()
+        top = ram_end - need
+        if not RAM_START <= load_address <= top:
+            end = load_address + need - 1
+            raise UserError(
+                f"--load {load_address:04X}H: the driver ({dm.CODE_LENGTH} bytes of code, "
+                f"{dm.DATA_LENGTH} of data), the CALL stub ({STUB_LENGTH}) and the stack "
+                f"({STACK_BYTES}) need {load_address:04X}H-{end:04X}H, outside the "
+                f"{self.machine.ram_kb}K RAM {RAM_START:04X}H-{ram_end - 1:04X}H: "
+                f"give {RAM_START:04X}H..{top:04X}H")
+        return load_address
+
+    # -- the driver's memory ------------------------------------------------------------
+    @property
+    def phase_bytes(self) -> tuple[int, ...]:
+        """The six PHASE bytes in the driver's data segment (DIRC/PHASE pairs)."""
+        mem = self.machine.memory.memory
+        return tuple(mem[self.phase_address + 2 * i] for i in range(MOTORS))
+
+    def read_word(self, address: int) -> int:
+        mem = self.machine.memory.memory
+        return mem[address] | mem[address + 1] << 8
+
+    @property
+    def tstates(self) -> int:
+        return self.machine.cpu.tstates
+
+    # -- calls --------------------------------------------------------------------------
+    def step(self, delay: int | None, *joints: int, cont: int | None = None) -> StepCall:
+        """``@STEP D,J1,...,J6`` (VII-A): truncated joints are zeros, J6 is
+        compensated for J3, D -> CONT by :func:`delay_to_cont` unless ``cont``
+        is given."""
+        values = normalise_joints(joints)
+        if cont is None:
+            if delay is None:
+                raise UserError("@STEP needs D (or CONT given directly)")
+            cont_word = delay_to_cont(delay)
+        else:
+            cont_word = check_cont(cont)
+            if delay is not None:
+                delay_to_cont(delay)      # still checked: a D out of range is an error
+        sent = compensate_hand(values, self.coupling)
+        return self._call(sent, cont_word, joints=values, delay=delay)
+
+    def call_driver(self, del_words: Sequence[int], cont: int) -> StepCall:
+        """Write CONT and DEL[0..5] exactly as given and CALL STEP."""
+        words = list(del_words)
+        if len(words) != MOTORS:
+            raise UserError(f"DEL: expected {MOTORS} step counts, got {len(words)}")
+        words = [check_step_count(v, f"DEL[{i}]") for i, v in enumerate(words)]
+        return self._call(words, check_cont(cont), joints=words, delay=None)
+
+    def _call(self, del_words: list[int], cont: int, *, joints, delay) -> StepCall:
+        machine, cpu = self.machine, self.machine.cpu
+        # ARMBASIC's POKEs: CONT and the six DEL words (the driver leaves DEL
+        # holding |n|, "input parameters altered", so all six are written).
+        machine.load(self.cont_address, _word(cont))
+        machine.load(self.array_address + dm.DEL_OFFSET - dm.ARRAY_OFFSET,
+                     b"".join(_word(n) for n in del_words))
+        phase_before = self.phase_bytes
+        events_before = len(self.arm.step_events) if hasattr(self.arm, "step_events") else 0
+        latch_before = len(self.card.latch_events)
+        unclaimed_before = len(machine.unclaimed_writes)
+        machine.set_entry(self.stub_address, sp=self.stack_top)
+        stub_start = cpu.tstates
+        machine.run(tstate_budget(del_words, cont))
+        state = cpu.get_state()
+        if state["pc"] != (self.stub_address + STUB_LENGTH) & 0xFFFF or \
+                state["sp"] != self.stack_top:
+            raise UserError(f"STEP did not return to the stub: HALT at "
+                            f"{(state['pc'] - 1) & 0xFFFF:04X}H, SP={state['sp']:04X}H")
+        start = stub_start + CALL_TSTATES
+        end = cpu.tstates - HALT_TSTATES
+        # Leave the machine as after the RET (the HALT is the stub's, not STEP's).
+        cpu.set_state({"halted": False, "pc": (self.stub_address + STUB_LENGTH - 1) & 0xFFFF,
+                       "tstates": end})
+        events = self.arm.step_events[events_before:]
+        latch = [(t - start, motor, pattern)
+                 for t, motor, pattern, _ in self.card.latch_events[latch_before:]]
+        unclaimed = [(port, value, t - start)
+                     for port, value, t in machine.unclaimed_writes[unclaimed_before:]]
+        call = StepCall(len(self.calls), delay, cont, tuple(joints), tuple(del_words),
+                        start, end - start, phase_before, self.phase_bytes,
+                        events.copy(), latch, unclaimed)
+        self.calls.append(call)
+        return call
+
+    # -- whole-run figures --------------------------------------------------------------
+    @property
+    def first_start_tstate(self) -> int | None:
+        return self.calls[0].start_tstate if self.calls else None
+
+    def unclaimed_summary(self) -> list[dict]:
+        """Per unclaimed port written during the runner's calls: count, first T-state
+        (absolute) and the values written."""
+        out: dict[int, dict] = {}
+        for port, value, t in self.machine.unclaimed_writes:
+            entry = out.setdefault(port, {"port": port, "count": 0, "first_tstate": t,
+                                          "values": set()})
+            entry["count"] += 1
+            entry["values"].add(value)
+        return [dict(e, values=sorted(e["values"])) for _, e in sorted(out.items())]
