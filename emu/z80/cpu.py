@@ -226,7 +226,7 @@ class _Ctx:
 
     def mem_operand(self, disp_at: int) -> tuple[str, str]:
         """(mnemonic, statement computing `ea`) for (HL), or for (IX+d) with
-        the displacement at PC+disp_at (WZ = IX+d, Undocumented Z80 §4.1)."""
+        the displacement at PC+disp_at (WZ = IX+d: Undocumented Z80 Documented, "MEMPTR"; conformance data)."""
         if self.xy is None:
             return "(HL)", "ea = h << 8 | l"
         return f"({self.xy.upper()}+d)", f"ea = wz = ({self.xy} + DISP({disp_at})) & 0xFFFF"
@@ -260,7 +260,7 @@ def _gen_loads(src: _Source, ctx: _Ctx) -> None:
                 continue                                   # HALT
             if dst_code == 6 or src_code == 6:
                 mem, ea_stmt = ctx.mem_operand(p + 1)
-                # with (IX+d) the other operand is the real H/L (Undocumented Z80 §3.4)
+                # with (IX+d) the other operand is the real H/L (Undocumented Z80 Documented, "DD prefix")
                 if src_code == 6:
                     dst = _REG8[dst_code]
                     body = f"{ea_stmt}\n{dst.put('READ(ea)')}\nNEXT({p + 2 if ctx.xy else 1})\nreturn {19 if ctx.xy else 7}"
@@ -452,7 +452,7 @@ def _gen_incdec(src: _Source, ctx: _Ctx) -> None:
 def _gen_add16(src: _Source, ctx: _Ctx) -> None:
     # ADD HL,rr                       00pp1001              --5H3-0C  11 = 4,4,3   WZ = HL+1
     # ADD IX,rr                       DD 00pp1001           --5H3-0C  15 = 4,4,4,3
-    # H = carry out of bit 11; 5,3 from the high byte of the result (Undocumented Z80 §4.1)
+    # H = carry out of bit 11; 5,3 from the high byte of the result (Undocumented Z80 Documented, "Undocumented flags")
     p, pt = ctx.plen, ctx.pt
     hl = ctx.hl
     for pp, pair in enumerate(ctx.rp):
@@ -481,7 +481,7 @@ def _gen_rotate_acc_misc(src: _Source) -> None:
                 "v = (a << 1) | (f & 0x01)\na = v & 0xFF\nf = (f & 0xC4) | (a & 0x28) | (v >> 8)\nFLAGS_WRITTEN\nNEXT(1)\nreturn 4")
     src.handler("base", 0x1F, "RRA",
                 "v = a & 0x01\na = (a >> 1) | ((f & 0x01) << 7)\nf = (f & 0xC4) | (a & 0x28) | v\nFLAGS_WRITTEN\nNEXT(1)\nreturn 4")
-    # DAA: the correction of "The Undocumented Z80 Documented" §4.7
+    # DAA: the correction of "The Undocumented Z80 Documented", "DAA"
     src.handler("base", 0x27, "DAA",
                 "low = a & 0x0F\ncarry = f & 0x01\nadjust = 0x06 if (f & 0x10 or low > 9) else 0\n"
                 "if carry or a > 0x99:\n    adjust |= 0x60\n    carry = 1\n"
@@ -548,7 +548,7 @@ def _gen_io_base(src: _Source) -> None:
     # Port I/O                        encoding              SZ5H3PNC  T (M-cycles)  I/O at
     # OUT (n),A                       11010011 nn           ........  11 = 4,3,4    T 9, port A:n
     # IN A,(n)                        11011011 nn           ........  11 = 4,3,4    T 9, port A:n
-    # WZ: OUT -> A:(n+1)low, IN -> (A:n)+1 (Undocumented Z80 §4.1 / conformance data)
+    # WZ: OUT -> A:(n+1)low, IN -> (A:n)+1 (conformance data d3/db)
     src.handler("base", 0xD3, "OUT (n),A",
                 "n = ARG(1)\nio_write(a << 8 | n, a, t + 9)\nwz = a << 8 | ((n + 1) & 0xFF)\nNEXT(2)\nreturn 11")
     src.handler("base", 0xDB, "IN A,(n)",
@@ -569,7 +569,7 @@ def _gen_prefixes(src: _Source) -> None:
         src.handler(xy, 0xCB, f"{pre} CB prefix",
                     f"ea = wz = ({xy} + DISP(2)) & 0xFFFF\nreturn {xy}cb_ops[ARG(3)](ea)")
         # A DD/FD prefix followed by another DD/FD acts as a 4 T NOP and the
-        # next prefix begins a new instruction (Undocumented Z80 §3.5): the
+        # next prefix begins a new instruction (Undocumented Z80 Documented, "DD prefix"): the
         # look-ahead M1 count is given back.
         for opcode in (0xDD, 0xFD):
             src.handler(xy, opcode, f"{pre} {opcode:02X} (prefix ignored)", "r -= 1\nNEXT(1)\nreturn 4")
@@ -577,7 +577,7 @@ def _gen_prefixes(src: _Source) -> None:
 
 def _fill_passthrough(src: _Source) -> None:
     """DD/FD followed by an opcode that does not involve HL: the prefix costs
-    4 T and the unprefixed instruction runs (Undocumented Z80 §3.5).  The
+    4 T and the unprefixed instruction runs (Undocumented Z80 Documented, "DD prefix").  The
     prefix's 4 T are added to t around the call so that a port access inside
     gets its absolute T-state right.  The prefix leaves the Q latch alone
     (conformance data: DD 37 / DD 3F see the Q of the instruction before)."""
@@ -614,7 +614,7 @@ def _gen_cb(src: _Source) -> None:
     # BIT b,(HL)                      CB 01bbb110           *Z*1*Z0-  12 = 4,4,4  5,3 from WZ high
     # RES/SET b,r                     CB 1xbbbrrr           ........   8 = 4,4
     # RES/SET b,(HL)                  CB 1xbbb110           ........  15 = 4,4,4,3
-    # BIT: S = bit 7 tested and set; P/V = Z (Undocumented Z80 §4.1)
+    # BIT: S = bit 7 tested and set; P/V = Z (Undocumented Z80 Documented, "BIT n,r")
     for op_code, (mnem, code) in enumerate(_SHIFTS):
         for s in range(8):
             opcode = op_code << 3 | s
@@ -657,7 +657,7 @@ def _gen_xycb(src: _Source) -> None:
     # rot/shift (IX+d),r  (undoc.)    DD CB dd 00ooorrr     SZ503P0C  23   result also into r
     # BIT b,(IX+d)  (all rrr)         DD CB dd 01bbbrrr     *Z*1*Z0-  20 = 4,4,3,5,4  5,3 from ea high
     # RES/SET b,(IX+d)[,r]            DD CB dd 1xbbbrrr     ........  23   result also into r
-    # (Undocumented Z80 §3.5: the result is copied to r unless rrr = 110)
+    # (Undocumented Z80 Documented, "DDCB prefix": the result is copied to r unless rrr = 110)
     for xy in ("ix", "iy"):
         table = xy + "cb"
         pre = "DD CB" if xy == "ix" else "FD CB"
@@ -708,7 +708,7 @@ def _gen_ed(src: _Source) -> None:
         src.handler("ed", 0x40 | rrr << 3, f"IN {name},(C)",
                     f"port = b << 8 | c\nv = io_read(port, t + 10) & 0xFF\n{store}"
                     f"f = (f & 0x01) | SZ53P[v]\nwz = (port + 1) & 0xFFFF\nFLAGS_WRITTEN\nNEXT(2)\nreturn 12")
-        value = "0" if rrr == 6 else reg.get   # OUT (C),0 on NMOS (Undocumented Z80 §3.6)
+        value = "0" if rrr == 6 else reg.get   # OUT (C),0 on NMOS (Undocumented Z80 Documented, "ED prefix")
         src.handler("ed", 0x41 | rrr << 3, f"OUT (C),{'0' if rrr == 6 else reg.name}",
                     f"port = b << 8 | c\nio_write(port, {value}, t + 10)\nwz = (port + 1) & 0xFFFF\nNEXT(2)\nreturn 12")
     rp = [_BC, _DE, _HL, _SP]
@@ -770,7 +770,7 @@ def _gen_block(src: _Source) -> None:
     # INIR / INDR                     ED 101x1010           SZ5*3***  21 repeat / 16      T 11
     # OUTI / OUTD                     ED 101x0011           SZ5*3***  16 = 4,5,3,4        T 14
     # OTIR / OTDR                     ED 101x1011           SZ5*3***  21 repeat / 16      T 14
-    # Flags: "The Undocumented Z80 Documented" §4.2-4.3.  While a repeating
+    # Flags: "The Undocumented Z80 Documented", "Block instructions".  While a repeating
     # instruction repeats, 5 and 3 come from bits 13 and 11 of PC (pointing at
     # the ED again) and, for the I/O group, P/V and H are adjusted as the
     # conformance data shows (the repeat's extra cycles run the B decrement
@@ -778,7 +778,7 @@ def _gen_block(src: _Source) -> None:
     for repeat in (False, True):
         for step, sign, suffix in ((1, "+", "I"), (-1, "-", "D")):
             base = 0xA0 | (0x10 if repeat else 0) | (0x08 if step < 0 else 0)
-            rname = {"I": "IR", "D": "DR"}[suffix]
+            tail = suffix + "R" if repeat else suffix      # LDI, LDIR, LDD, LDDR ...
             # --- LDI/LDD/LDIR/LDDR
             hl_step = f"v = (h << 8 | l) {sign} 1\nh = (v >> 8) & 0xFF\nl = v & 0xFF"
             de_step = f"v = (d << 8 | e) {sign} 1\nd = (v >> 8) & 0xFF\ne = v & 0xFF"
@@ -791,7 +791,7 @@ def _gen_block(src: _Source) -> None:
                          "NEXT(2)\nreturn 16")
             else:
                 body += "NEXT(2)\nreturn 16"
-            src.handler("ed", base, ("LD" + (rname if repeat else suffix)), body)
+            src.handler("ed", base, "LD" + tail, body)
             # --- CPI/CPD/CPIR/CPDR
             body = (f"ea = h << 8 | l\nn = READ(ea)\nres = (a - n) & 0xFF\n"
                     f"{hl_step}\nwz = (wz {sign} 1) & 0xFFFF\n"
@@ -804,8 +804,8 @@ def _gen_block(src: _Source) -> None:
                          "    return 21\nNEXT(2)\nreturn 16")
             else:
                 body += "NEXT(2)\nreturn 16"
-            src.handler("ed", base | 0x01, ("CP" + (rname if repeat else suffix)), body)
-            # --- INI/IND/INIR/INDR: k = value + (C +/- 1) (Undocumented Z80 §4.3)
+            src.handler("ed", base | 0x01, "CP" + tail, body)
+            # --- INI/IND/INIR/INDR: k = value + (C +/- 1) (Undocumented Z80 Documented, "I/O block instructions")
             repeat_io = ("if b:\n    wz = (pc + 1) & 0xFFFF\n    f = (f & 0xD7) | ((pc >> 8) & 0x28)\n"
                          "    if f & 0x01:\n"
                          "        if n & 0x80:\n"
@@ -823,8 +823,7 @@ def _gen_block(src: _Source) -> None:
                     f"f = SZ53[b] | ((n >> 6) & 0x02) | (0x11 if k > 0xFF else 0) | PARITY[(k & 0x07) ^ b]\n"
                     f"FLAGS_WRITTEN\n")
             body += (repeat_io if repeat else "") + "NEXT(2)\nreturn 16"
-            mn = ("IN" + (rname if repeat else suffix))
-            src.handler("ed", base | 0x02, mn, body)
+            src.handler("ed", base | 0x02, "IN" + tail, body)
             # --- OUTI/OUTD/OTIR/OTDR: B is decremented before the port write; k = value + L (after the step)
             body = (f"ea = h << 8 | l\nn = READ(ea)\nb = (b - 1) & 0xFF\nport = b << 8 | c\n"
                     f"io_write(port, n, t + 14)\nwz = (port {sign} 1) & 0xFFFF\n{hl_step}\n"
@@ -832,8 +831,7 @@ def _gen_block(src: _Source) -> None:
                     f"f = SZ53[b] | ((n >> 6) & 0x02) | (0x11 if k > 0xFF else 0) | PARITY[(k & 0x07) ^ b]\n"
                     f"FLAGS_WRITTEN\n")
             body += (repeat_io if repeat else "") + "NEXT(2)\nreturn 16"
-            mn = ("OT" + rname) if repeat else ("OUT" + suffix)
-            src.handler("ed", base | 0x03, mn, body)
+            src.handler("ed", base | 0x03, ("OT" if repeat else "OUT") + tail, body)
 
 
 # ---------------------------------------------------------------------------

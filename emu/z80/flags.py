@@ -2,7 +2,7 @@
 
 F = S Z 5 H 3 P/V N C (bit 7 .. bit 0).  Bits 5 and 3 are the undocumented
 "YF"/"XF" copies described in "The Undocumented Z80 Documented" (Sean Young,
-section 4.1): for most instructions they are bits 5 and 3 of the result.
+"Undocumented flags"): for most instructions they are bits 5 and 3 of the result.
 
 Tables (all plain lists of ints, built once at import):
 
@@ -12,7 +12,7 @@ Tables (all plain lists of ints, built once at import):
   ADD_FLAGS[carry << 16 | a << 8 | n]   flags of A + n + carry  (ADD, ADC)
   SUB_FLAGS[carry << 16 | a << 8 | n]   flags of A - n - carry  (SUB, SBC, NEG)
   CP_FLAGS[a << 8 | n]   flags of CP n: SUB_FLAGS but 5 and 3 come from the
-                         operand n, not the result (Undocumented Z80 §4.1)
+                         operand n, not the result (Undocumented Z80 Documented, "Undocumented flags")
   INC_FLAGS[v] / DEC_FLAGS[v]  flags (C excluded) of INC/DEC giving result v
 """
 
