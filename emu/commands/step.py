@@ -1,0 +1,425 @@
+"""``mm5 step D J1 [J2 ... J6]``: ARMBASIC's ``@STEP D,J1,...,J6`` (VII-A) on
+the emulated TRS-80, running the Table 17 driver's own bytes.
+
+The runner is :class:`emu.armbasic.StepRunner`: the driver assembled for the
+arm's port, loaded at the top 256-byte block of a 16K Model I (7F00H; VII-G),
+CONT and DEL written through the assembler's symbols, STEP CALLed from a
+``CALL STEP / HALT`` stub.  D becomes CONT by ``emu.driver_model.cont_for_delay``
+(the CONT whose one-motor pass is nearest 1.2 + 0.03 D ms: CONT =
+round(23.496 + 2.04702 D), docs/driver.md section 7); ``--cont N`` passes CONT
+directly (D is then only shown beside the manual's 1.2 + 0.03 D).
+
+Several @STEPs in one run: ``--then "D,J1,...,J6"`` (repeatable) runs further
+calls on the same machine, card and arm, so PHASE and the arm's position
+carry over, exactly as successive @STEP statements of a BASIC program did.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import sys
+
+NAME = "step"
+HELP = """ARMBASIC's @STEP D,J1,...,J6 (VII-A) on the emulated Model I running the Table 17 driver:
+  mm5 step 50 21 3 --plot fig29.png      (Figure 29: base 21 steps, shoulder 3, D = 50)"""
+
+EVENT_SUFFIXES = (".csv", ".npz")
+TEXT_DIAGRAM_COLUMNS = 60
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("delay", metavar="D",
+                        help="ARMBASIC's delay D: step period 1.2 + 0.03 D ms (VII-A), 0..32003")
+    parser.add_argument("joints", metavar="J", nargs="*",
+                        help="J1..J6: steps for base, shoulder, elbow, wrist right, wrist left, "
+                             "hand (signed, -32768..32767; missing ones are 0)")
+    parser.add_argument("--then", action="append", default=[], metavar="'D,J1,...'",
+                        help="a further @STEP on the same machine and arm (repeatable), "
+                             "e.g. --then '50,-21,-3'")
+    parser.add_argument("--cont", metavar="N",
+                        help="pass the driver's CONT (0..65535) directly instead of mapping D")
+    parser.add_argument("--arm", default="1", metavar="1|2",
+                        help="@ARM 1 (card J1 E1-E2, ports 98H-9FH) or 2 (E1-E3, B8H-BFH); "
+                             "default 1")
+    parser.add_argument("--load", metavar="ADDR",
+                        help="load address of the driver: 7F00H (default: the top 256-byte "
+                             "block of 16K RAM, VII-G), 0x7F00, $7F00 or decimal")
+    parser.add_argument("--load-condition", default="none", metavar="none|half|rated",
+                        help="the load in the hand (Table 3: 525 / 370 / 230 half-steps/s "
+                             "without slipping); default none")
+    parser.add_argument("--as-listed", action="store_true",
+                        help="run the bytes as printed (PORT = 0C8H) against a card jumpered "
+                             "as VI-B says: shows that no motor moves")
+    parser.add_argument("--json", action="store_true",
+                        help="print everything as JSON, every step event included")
+    parser.add_argument("--events", metavar="FILE",
+                        help="write the step events (.csv, or .npz with the latch log)")
+    parser.add_argument("--vcd", metavar="FILE",
+                        help="write the six latches' winding lines as a VCD file (GTKWave, PulseView)")
+    parser.add_argument("--plot", metavar="FILE.png",
+                        help="write a step timing diagram in the style of Figure 29")
+
+
+# --------------------------------------------------------------------------- parsing
+
+def _integer(text: str, what: str) -> int:
+    spec = str(text).strip()
+    if not re.fullmatch(r"[+-]?\d+", spec):
+        raise _user_error(f"{what}: {text!r} is not a whole number")
+    return int(spec)
+
+
+def _user_error(message: str):
+    from emu.errors import UserError
+    return UserError(message)
+
+
+def parse_address(text: str) -> int:
+    from emu.commands.run import parse_address as parse
+    try:
+        return parse(text)
+    except argparse.ArgumentTypeError as exc:
+        raise _user_error(f"--load: {exc}") from None
+
+
+def parse_step_statement(text: str, what: str) -> tuple[int, list[int]]:
+    """'50,21,3', '@STEP 50,21,3' or '50 21 3' -> (D, [J1, ...])."""
+    body = text.strip()
+    if body.upper().startswith("@STEP"):
+        body = body[5:]
+    fields = [f for f in re.split(r"[,\s]+", body.strip()) if f]
+    if not fields:
+        raise _user_error(f"{what}: {text!r} has no D")
+    if len(fields) > 7:
+        raise _user_error(f"{what}: {text!r}: @STEP takes D and at most six joints")
+    delay = _integer(fields[0], f"{what} D")
+    joints = [_integer(f, f"{what} J{i + 1}") for i, f in enumerate(fields[1:])]
+    return delay, joints
+
+
+def _check_output(path: str | None, option: str, suffixes: tuple[str, ...] | None) -> None:
+    if path is None:
+        return
+    if suffixes is not None and os.path.splitext(path)[1].lower() not in suffixes:
+        raise _user_error(f"{option} {path}: the name must end in "
+                          + " or ".join(suffixes))
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise _user_error(f"{option} {path}: folder {folder} does not exist")
+    if os.path.isdir(path):
+        raise _user_error(f"{option} {path}: is a folder")
+
+
+# --------------------------------------------------------------------------- running
+
+def run(args) -> int:
+    from emu import armbasic
+    from emu.errors import UserError
+
+    if len(args.joints) > 6:
+        raise UserError(f"@STEP takes at most six joints J1..J6, got {len(args.joints)}")
+    statements = [(_integer(args.delay, "D"),
+                   [_integer(j, f"J{i + 1}") for i, j in enumerate(args.joints)])]
+    for n, text in enumerate(args.then, start=1):
+        statements.append(parse_step_statement(text, f"--then #{n}"))
+    arm_text = str(args.arm).strip()
+    if arm_text not in ("1", "2"):
+        raise UserError(f"--arm {args.arm}: choose 1 (J1 E1-E2, ports 98H-9FH) or 2 "
+                        "(J1 E1-E3, ports B8H-BFH), VII-E")
+    cont = None if args.cont is None else armbasic.check_cont(_integer(args.cont, "--cont"),
+                                                              "--cont")
+    if args.load_condition not in ("none", "half", "rated"):
+        raise UserError(f"--load-condition {args.load_condition}: choose none, half or rated "
+                        "(Table 3)")
+    _check_output(args.events, "--events", armbasic_event_suffixes())
+    _check_output(args.vcd, "--vcd", (".vcd",))
+    _check_output(args.plot, "--plot", (".png",))
+    load = None if args.load is None else parse_address(args.load)
+    # Every statement is checked before the first one runs: nothing half done.
+    for n, (delay, joints) in enumerate(statements):
+        what = "" if n == 0 else f"--then #{n}: "
+        try:
+            values = armbasic.normalise_joints(joints)
+            armbasic.compensate_hand(values, _coupling())
+            if cont is None:
+                armbasic.delay_to_cont(delay)
+            else:
+                armbasic.delay_to_cont(delay)
+        except UserError as exc:
+            raise UserError(f"{what}{exc}") from None
+
+    runner = armbasic.StepRunner(int(arm_text), load_address=load,
+                                 load_condition=args.load_condition,
+                                 as_listed=args.as_listed)
+    calls = [runner.step(delay, *joints, cont=cont) for delay, joints in statements]
+    if args.json:
+        json.dump(report_json(runner, calls), sys.stdout, indent=1)
+        sys.stdout.write("\n")
+    else:
+        sys.stdout.write(report_text(runner, calls))
+    written = write_outputs(runner, calls, args)
+    if not args.json:
+        for line in written:
+            print(line)
+    return 0
+
+
+def armbasic_event_suffixes() -> tuple[str, ...]:
+    return EVENT_SUFFIXES
+
+
+def _coupling() -> int:
+    from peripherals.arm import ELBOW_TO_HAND_COUPLING
+    return ELBOW_TO_HAND_COUPLING
+
+
+def write_outputs(runner, calls, args) -> list[str]:
+    from emu import armbasic
+
+    written = []
+    if args.events:
+        if args.events.lower().endswith(".npz"):
+            runner.arm.write_npz(args.events)
+        else:
+            runner.arm.write_events_csv(args.events)
+        written.append(f"step events ({len(runner.arm.step_events)} rows, tstate = absolute "
+                       f"machine T-state; STEP began at {calls[0].start_tstate}) -> {args.events}")
+    if args.vcd:
+        runner.arm.write_vcd(args.vcd, end_tstate=calls[-1].end_tstate)
+        written.append(f"winding lines of the six latches (VCD, ns) -> {args.vcd}")
+    if args.plot:
+        armbasic.plot_step_timing(calls, args.plot)
+        written.append(f"step timing diagram (Figure 29 style) -> {args.plot}")
+    return written
+
+
+# --------------------------------------------------------------------------- reporting
+
+def _ms(tstates: float) -> float:
+    from emu.trs80.clock import CLOCK_HZ
+    return tstates / CLOCK_HZ * 1000.0
+
+
+def interval_histogram(intervals: list[int]) -> list[tuple[int, int]]:
+    """(interval, count) for each distinct interval, most frequent first."""
+    counts: dict[int, int] = {}
+    for value in intervals:
+        counts[value] = counts.get(value, 0) + 1
+    return sorted(counts.items(), key=lambda kv: (-kv[1], kv[0]))
+
+
+def period_summary(call) -> dict | None:
+    """The dominant motor's measured latch-to-latch intervals."""
+    motor = call.dominant_motor
+    if motor is None:
+        return None
+    intervals = call.intervals(motor)
+    if not intervals:
+        return {"motor": motor, "intervals": [], "mean_tstates": None, "mean_ms": None,
+                "manual_ms": call.manual_period_ms}
+    mean = sum(intervals) / len(intervals)
+    return {"motor": motor,
+            "intervals": [{"tstates": t, "ms": _ms(t), "count": n}
+                          for t, n in interval_histogram(intervals)],
+            "mean_tstates": mean, "mean_ms": _ms(mean),
+            "manual_ms": call.manual_period_ms}
+
+
+def _describe_port(runner) -> str:
+    base = runner.card_base
+    jumper = {0x98: "E1-E2", 0xB8: "E1-E3"}[base]
+    return (f"arm {runner.arm_number}: card J1 {jumper}, ports {base:02X}H-{base + 7:02X}H "
+            f"({base}-{base + 7})")
+
+
+def text_diagram(runner, calls, columns: int = TEXT_DIAGRAM_COLUMNS) -> list[str]:
+    """Figure 29 in characters: '|' a step made, 'x' slipped, 's' stalled."""
+    import numpy as np
+    from emu import armbasic
+
+    origin = calls[0].start_tstate
+    span = max(calls[-1].end_tstate - origin, 1)
+    events = np.concatenate([c.events for c in calls])
+    lines = []
+    for motor in sorted({int(m) for m in events["motor"]}):
+        row = [" "] * columns
+        for ev in events[events["motor"] == motor]:
+            col = min(columns - 1, (int(ev["tstate"]) - origin) * columns // span)
+            mark = "x" if ev["slipped"] else "s" if ev["stalled"] else \
+                "?" if ev["indeterminate"] else "|"
+            if row[col] in (" ", "|"):
+                row[col] = mark
+        lines.append(f"  {armbasic.MOTOR_LABELS[motor]:>11} {''.join(row)}")
+    if lines:
+        end_ms = _ms(span)
+        axis = f"0 ms{'':{columns - 14}}{end_ms:7.1f} ms"
+        lines.append(f"  {'':>11} {axis}")
+    return lines
+
+
+def report_text(runner, calls) -> str:
+    from emu import armbasic
+    from emu import driver_model as dm
+
+    out = []
+    add = out.append
+    where = (f"driver at {runner.load_address:04X}H-{runner.load_address + runner.image_length - 1:04X}H "
+             f"(STEP {runner.step_address:04X}H, TABP {runner.tabp_address:04X}H), "
+             f"CALL stub at {runner.stub_address:04X}H")
+    add(f"MiniMover-5 on a TRS-80 Model I ({runner.machine.ram_kb}K), {_describe_port(runner)}")
+    add(f"  {where}; load in the hand: {runner.load_condition}")
+    if runner.as_listed:
+        add(f"  --as-listed: PORT = {armbasic.PORT_AS_LISTED:02X}H as printed in Table 17, "
+            f"the card answers {runner.card_base:02X}H-{runner.card_base + 7:02X}H (VI-B)")
+    for call in calls:
+        add("")
+        add(_call_header(call))
+        if call.delay is not None and call.cont == dm.cont_for_delay(call.delay):
+            add(f"  D = {call.delay} -> CONT = {call.cont}  (CONT = round(23.496 + 2.04702 D): "
+                "the nearest one-motor pass to 1.2 + 0.03 D ms, docs/driver.md section 7)")
+        else:
+            add(f"  CONT = {call.cont} given directly"
+                + (" (0 = 65536 delay turns, the LONGEST delay)" if call.cont == 0 else ""))
+        if call.del_words[armbasic.HAND] != call.joints[armbasic.HAND]:
+            add(f"  J6 compensated for the elbow (VII-A, IV-C): DEL[5] = J6 + "
+                f"{runner.coupling} x J3 = {call.del_words[armbasic.HAND]}")
+        add(f"  {'motor':<15}{'asked':>7}{'sent':>7}{'latched':>9}{'moved':>7}"
+            f"{'slipped':>9}{'stalled':>9}")
+        made, slipped, stalled = call.steps_made, call.slipped, call.stalled
+        latched = call.latch_counts
+        for m in range(armbasic.MOTORS):
+            if not (call.joints[m] or call.del_words[m] or latched[m]):
+                continue
+            add(f"  {armbasic.MOTOR_LABELS[m] + ' (' + armbasic.JOINT_NAMES[m] + ')':<15}"
+                f"{call.joints[m]:>7}{call.del_words[m]:>7}{latched[m]:>9}{made[m]:>7}"
+                f"{slipped[m]:>9}{stalled[m]:>9}")
+        dominant = call.dominant_motor
+        if dominant is not None:
+            passes = max(abs(n) for n in call.del_words)
+            for m in range(armbasic.MOTORS):
+                stepped = call.passes_stepped(m)
+                if m == dominant or not stepped or len(stepped) > 12:
+                    continue
+                add(f"  {armbasic.MOTOR_LABELS[m]} latched on passes "
+                    + ", ".join(map(str, stepped))
+                    + f" of {passes} (the DDA of XI-B spreads its steps evenly through the "
+                    f"{armbasic.MOTOR_LABELS[dominant]}'s)")
+        add(f"  emulated time: {call.ms:.3f} ms ({call.tstates} T-states from STEP's first "
+            "T-state to the end of its RET)")
+        summary = period_summary(call)
+        if summary and summary["intervals"]:
+            name = armbasic.MOTOR_LABELS[summary["motor"]]
+            parts = [f"{i['tstates']} T = {i['ms']:.4f} ms x{i['count']}"
+                     for i in summary["intervals"][:4]]
+            more = len(summary["intervals"]) - 4
+            add(f"  step period ({name}, the dominant motor): " + ", ".join(parts)
+                + (f", ... ({more} more values)" if more > 0 else ""))
+            manual = summary["manual_ms"]
+            line = f"    mean {summary['mean_ms']:.4f} ms"
+            if manual is not None:
+                line += (f"   VII-A: 1.2 + 0.03 x {call.delay} = {manual:.4f} ms "
+                         f"({1000.0 * (summary['mean_ms'] - manual):+.1f} us)")
+            add(line)
+            if len(summary["intervals"]) > 1:
+                add("    (each other motor stepping in a pass adds 151 T = 0.0851 ms to it: "
+                    "the driver's idle branch is not \"equal time\", docs/driver.md section 8)")
+        if call.unclaimed_writes:
+            ports = sorted({p for p, _, _ in call.unclaimed_writes})
+            add(f"  {len(call.unclaimed_writes)} OUTs to ports nothing answers: "
+                + ", ".join(f"{p:02X}H" for p in ports))
+    if runner.as_listed:
+        add("")
+        moved = sum(abs(v) for c in calls for v in c.steps_made)
+        add(f"--as-listed: {'no motor moved' if moved == 0 else f'{moved} half-steps moved (!)'}"
+            f"; {len(runner.card.latch_events)} latch writes reached the card. "
+            "Unclaimed ports written:")
+        for entry in runner.unclaimed_summary():
+            add(f"  {entry['port']:02X}H ({entry['port']}): {entry['count']} writes, first at "
+                f"T {entry['first_tstate'] - calls[0].start_tstate} after STEP, values "
+                + " ".join(f"{v:X}H" for v in entry["values"]))
+    diagram = text_diagram(runner, calls)
+    if diagram:
+        add("")
+        add("step timing (cf. Figure 29; | step, x slipped, s stalled):")
+        out.extend(diagram)
+    add("")
+    out.extend(_final_pose_lines(runner))
+    return "\n".join(out) + "\n"
+
+
+def _call_header(call) -> str:
+    return f"{call.command}"
+
+
+def _final_pose_lines(runner) -> list[str]:
+    arm = runner.arm
+    angles = arm.joint_angles_deg()
+    tip, tip_mm = arm.fingertip(), arm.fingertip(mm=True)
+    lines = ["final pose (Table 6 steps -> degrees, Table 8 forward solution, Table 7 lengths):",
+             "  base theta1 {:+.2f} deg   shoulder theta2 {:+.2f} deg   elbow theta3 {:+.2f} deg"
+             .format(*angles[:3]),
+             f"  wrist theta4 {angles[3]:+.2f} / theta5 {angles[4]:+.2f} deg  ->  pitch "
+             f"{arm.pitch_deg:+.2f} deg, roll {arm.roll_deg:+.2f} deg",
+             f"  hand opening {arm.hand_opening_in:.3f} in"
+             + ("  (grip switch closed)" if arm.grip_switch_closed else ""),
+             f"  fingertip x {tip.x:.3f} in, y {tip.y:.3f} in, z {tip.z:.3f} in   "
+             f"({tip_mm.x:.1f}, {tip_mm.y:.1f}, {tip_mm.z:.1f} mm)"]
+    return lines
+
+
+def report_json(runner, calls) -> dict:
+    from emu import armbasic
+    from peripherals.run_record import MOTOR_NAMES
+
+    def events_json(call):
+        rows = []
+        t = call.event_t()
+        for i, ev in enumerate(call.events):
+            rows.append({"t": int(t[i]), "motor": int(ev["motor"]),
+                         "name": MOTOR_NAMES[int(ev["motor"])],
+                         "direction": int(ev["direction"]), "pattern": int(ev["pattern"]),
+                         "requested": int(ev["requested"]), "moved": int(ev["moved"]),
+                         "slipped": bool(ev["slipped"]), "stalled": bool(ev["stalled"]),
+                         "indeterminate": bool(ev["indeterminate"])})
+        return rows
+
+    return {
+        "machine": {"model": "TRS-80 Model I", "ram_kb": runner.machine.ram_kb,
+                    "clock_hz": runner.machine.clock_hz},
+        "arm": runner.arm_number,
+        "card_base_port": runner.card_base,
+        "driver_port": runner.port,
+        "as_listed": runner.as_listed,
+        "load_address": runner.load_address,
+        "step_address": runner.step_address,
+        "stub_address": runner.stub_address,
+        "load_condition": runner.load_condition,
+        "calls": [{
+            "command": call.command,
+            "delay": call.delay,
+            "cont": call.cont,
+            "joints": list(call.joints),
+            "del_words": list(call.del_words),
+            "start_tstate": call.start_tstate,
+            "tstates": call.tstates,
+            "ms": call.ms,
+            "latch_writes": call.latch_counts,
+            "steps_made": call.steps_made,
+            "slipped": call.slipped,
+            "stalled": call.stalled,
+            "indeterminate": call.indeterminate,
+            "phase_before": list(call.phase_before),
+            "phase_after": list(call.phase_after),
+            "period": period_summary(call),
+            "unclaimed_writes": [{"port": p, "value": v, "t": t}
+                                 for p, v, t in call.unclaimed_writes],
+            "events": events_json(call),
+        } for call in calls],
+        "unclaimed_ports": runner.unclaimed_summary(),
+        "motors_moved": any(v for c in calls for v in c.steps_made),
+        "final": runner.arm.state(),
+        "motor_names": list(armbasic.MOTOR_LABELS),
+    }
