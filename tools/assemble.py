@@ -781,10 +781,7 @@ class Assembler:
         return mn, fields
 
     def instruction(self, mn: str, stmt: Statement) -> tuple[bytes, list]:
-        fields = stmt.operands
-        if fields and not stmt.operand_field.text:
-            fields = []
-        mn, fields = self.normalise(mn, fields)
+        mn, fields = self.normalise(mn, stmt.operands)
         operands = [parse_operand(f) for f in fields]
         values: dict[int, Value] = {}
 
