@@ -55,7 +55,7 @@ from emu.z80.bus import Bus
 # Every closure cell the handlers may read or assign.
 _CELLS = (
     "a f b c d e h l af_ bc_ de_ hl_ ix iy sp pc wz ireg r r7 im iff1 iff2 "
-    "q_at p_at ei_at halted halt_count t stop int_line int_data nmi_pending "
+    "q_at p_at ei_at prefix_at halted halt_count t stop int_line int_data nmi_pending "
     "write_floor hook_lo hook_hi"
 ).split()
 _CELL_RES = [(name, re.compile(r"(?<![\w.])" + name + r"\b")) for name in _CELLS]
@@ -569,10 +569,12 @@ def _gen_prefixes(src: _Source) -> None:
         src.handler(xy, 0xCB, f"{pre} CB prefix",
                     f"ea = wz = ({xy} + DISP(2)) & 0xFFFF\nreturn {xy}cb_ops[ARG(3)](ea)")
         # A DD/FD prefix followed by another DD/FD acts as a 4 T NOP and the
-        # next prefix begins a new instruction (Undocumented Z80 Documented, "DD prefix"): the
-        # look-ahead M1 count is given back.
+        # next prefix begins a new instruction (Undocumented Z80 Documented,
+        # "DD prefix"): the look-ahead M1 count is given back.  No interrupt
+        # is accepted directly after a prefix (z80.info "decoding": NONI).
         for opcode in (0xDD, 0xFD):
-            src.handler(xy, opcode, f"{pre} {opcode:02X} (prefix ignored)", "r -= 1\nNEXT(1)\nreturn 4")
+            src.handler(xy, opcode, f"{pre} {opcode:02X} (prefix ignored)",
+                        "r -= 1\nprefix_at = r\nNEXT(1)\nreturn 4")
 
 
 def _fill_passthrough(src: _Source) -> None:
@@ -856,6 +858,7 @@ def build(bus):
     r7 = 0
     im = iff1 = iff2 = 0
     q_at = p_at = ei_at = -1   # r at the last flag write / LD A,I|R / EI
+    prefix_at = -1             # r at the last ignored DD/FD prefix (no interrupt after it)
     halted = False
     halt_count = 0
     t = 0
@@ -873,13 +876,14 @@ _CORE_TAIL = '''
 
     def renormalise_r():
         """Keep the M1 counter a small int; the markers move with it."""
-        nonlocal r, q_at, p_at, ei_at
+        nonlocal r, q_at, p_at, ei_at, prefix_at
         if r > 0x10000000:
             delta = r - (0x1000 | (r & 0x7F))
             r -= delta
             q_at -= delta
             p_at -= delta
             ei_at -= delta
+            prefix_at -= delta
 
     def accept_interrupt():
         """Interrupt response at an instruction boundary; returns its T-states.
@@ -930,7 +934,7 @@ _CORE_TAIL = '''
         halts_at_entry = halt_count
         while True:
             # ---- instruction boundary
-            if nmi_pending or (int_line and iff1 and ei_at != r):
+            if prefix_at != r and (nmi_pending or (int_line and iff1 and ei_at != r)):
                 t += accept_interrupt()
             if halted:
                 if halt_count != halts_at_entry:
@@ -944,8 +948,8 @@ _CORE_TAIL = '''
                 return "until"
             if t >= until:
                 return "until"
-            # one instruction only while an interrupt waits for the EI delay
-            stop = t + 1 if (int_line and iff1) else until
+            # one instruction only while an interrupt waits (EI delay, prefix)
+            stop = t + 1 if (nmi_pending or (int_line and iff1)) else until
             while t < stop:
                 r += 1
                 t += ops[mem[pc]]()
@@ -954,7 +958,7 @@ _CORE_TAIL = '''
         nonlocal t, r
         refresh_bus()
         start = t
-        if nmi_pending or (int_line and iff1 and ei_at != r):
+        if prefix_at != r and (nmi_pending or (int_line and iff1 and ei_at != r)):
             t += accept_interrupt()
         elif halted:
             t += 4
@@ -974,7 +978,7 @@ _CORE_TAIL = '''
         }
 
     def set_state(s):
-        nonlocal pc, sp, a, b, c, d, e, f, h, l, ireg, r, r7, ei_at, wz, ix, iy
+        nonlocal pc, sp, a, b, c, d, e, f, h, l, ireg, r, r7, ei_at, prefix_at, wz, ix, iy
         nonlocal af_, bc_, de_, hl_, im, p_at, q_at, iff1, iff2, halted, t
         pc, sp, a, b, c, d, e, f, h, l = s["pc"], s["sp"], s["a"], s["b"], s["c"], s["d"], s["e"], s["f"], s["h"], s["l"]
         ireg, wz, ix, iy = s["i"], s["wz"], s["ix"], s["iy"]
@@ -983,6 +987,7 @@ _CORE_TAIL = '''
         r7 = s["r"] & 0x80
         r = 0x1000 | (s["r"] & 0x7F)
         ei_at = r if s["ei"] else -1
+        prefix_at = -1
         p_at = r if s["p"] else -1
         q_at = r if s["q"] else -1
 

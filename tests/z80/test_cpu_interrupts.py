@@ -247,3 +247,33 @@ def test_im0_executes_a_single_byte_instruction_from_the_bus():
     state = cpu.get_state()
     assert state["a"] == 0x42 and state["pc"] == ORG and state["sp"] == STACK
     assert (state["iff1"], state["iff2"]) == (0, 0)
+
+
+def test_no_interrupt_between_chained_prefixes():
+    # DD DD 21 nn nn: the first DD is ignored (4 T) but the CPU is inside an
+    # instruction: neither INT nor NMI is taken until LD IX,nn completes
+    # (z80.info "Decoding Z80 opcodes": NONI).
+    cpu, bus = make_cpu(bytes([0xDD, 0xDD, 0x21, 0x34, 0x12, NOP]), im=1, iff1=1, iff2=1)
+    assert cpu.step() == 4              # ignored DD
+    cpu.nmi()
+    cpu.int_line = True
+    assert cpu.step() == 14             # DD 21 34 12: LD IX,1234H
+    assert cpu.get_state()["ix"] == 0x1234
+    assert cpu.step() == 11             # then the NMI
+    assert stacked_word(cpu, bus) == ORG + 5
+
+
+def test_run_does_not_interrupt_a_prefix_chain():
+    code = bytes([0xFD] * 6 + [0x21, 0x78, 0x56, HALT])
+    cpu, bus = make_cpu(code, im=1, iff1=1, iff2=1)
+    bus.memory[0x38] = HALT
+    cpu.int_line = True
+    cpu.step()                          # accepted at once: not after a prefix
+    assert cpu.get_state()["pc"] == 0x38
+    cpu, bus = make_cpu(code, im=1, iff1=1, iff2=1)
+    bus.memory[0x38] = HALT
+    cpu.step()                          # first FD, ignored
+    cpu.int_line = True
+    assert cpu.run(10_000) == "halt"
+    assert stacked_word(cpu, bus) == ORG + 9, "interrupt only after LD IY,nn"
+    assert cpu.get_state()["iy"] == 0x5678
