@@ -37,11 +37,14 @@ def build_parser() -> argparse.ArgumentParser:
             "and measure the 1980 Table 17 stepper driver."
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="mm5 COMMAND --help explains a command, with an example.",
     )
     parser.add_argument("--version", action="version", version=f"mm5 {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for module in _command_modules():
-        first_line = module.HELP.strip().splitlines()[0]
+        # The summary is the HELP's first line; its example follows in
+        # ``mm5 COMMAND --help``.
+        first_line = module.HELP.strip().splitlines()[0].rstrip(":")
         p = sub.add_parser(
             module.NAME,
             help=first_line,
