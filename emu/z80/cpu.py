@@ -14,8 +14,9 @@ all handlers is compiled once into a factory ``build(bus)``; every Z80 object
 calls it and gets its own closures, so the registers are closure cells, the
 hot loop is
 
-    while t < stop:
-        r += 1
+    for r in itertools.count(r + 1):      # r: instruction counter
+        if t >= stop:
+            break
         t += ops[memory[pc]]()
 
 and each handler returns its own T-state count (the literal next to its code).
@@ -28,10 +29,12 @@ Hidden state modelled (and checked by SingleStepTests, the per-opcode JSON in
 written by the last instruction" that SCF/CCF read; P, "the last instruction
 was LD A,I or LD A,R" (an interrupt accepted right after it clears P/V, the
 NMOS bug); EI, the one-instruction delay after EI.  Those three are kept as
-markers: the value of the refresh counter ``r`` when the event happened, so an
-instruction that does not write flags costs nothing for Q.  ``r`` is an
-unbounded counter of M1 cycles; R = r7 | (r & 0x7F) (bit 7 is kept from the
-last LD R,A, Zilog manual "LD R,A").
+markers: the value of the instruction counter ``r`` when the event happened,
+so an instruction that does not write flags costs nothing for Q.  ``r``
+counts instructions (and interrupt responses and HALT NOP cycles), one M1
+each; ``r_extra`` counts the further M1 cycles of prefixed instructions and
+absorbs LD R,A, so R = r7 | ((r + r_extra) & 0x7F) (R counts M1 cycles in 7
+bits; bit 7 is kept from the last LD R,A: Zilog manual, "LD R,A").
 
 References: Zilog Z80 CPU User Manual UM0080 (instruction tables, T-states by
 M-cycle, interrupt response); Sean Young, "The Undocumented Z80 Documented"
@@ -42,6 +45,7 @@ repeating block-instruction flag quirks).
 
 from __future__ import annotations
 
+import itertools
 import re
 from typing import Callable
 
@@ -54,7 +58,7 @@ from emu.z80.bus import Bus
 
 # Every closure cell the handlers may read or assign.
 _CELLS = (
-    "a f b c d e h l af_ bc_ de_ hl_ ix iy sp pc wz ireg r r7 im iff1 iff2 "
+    "a f b c d e h l af_ bc_ de_ hl_ ix iy sp pc wz ireg r r_extra r7 im iff1 iff2 "
     "q_at p_at ei_at prefix_at halted halt_count t stop int_line int_data nmi_pending "
     "write_floor hook_lo hook_hi"
 ).split()
@@ -560,10 +564,10 @@ def _gen_prefixes(src: _Source) -> None:
     # the second byte, in the prefix's own table, does the rest.
     # CB / ED / DD / FD               xx op                 see their tables
     # DD CB dd op / FD CB dd op: dd and op are read as operands (no M1, R += 2 in all)
-    src.handler("base", 0xCB, "CB prefix", "r += 1\nreturn cb_ops[ARG(1)]()")
-    src.handler("base", 0xED, "ED prefix", "r += 1\nreturn ed_ops[ARG(1)]()")
-    src.handler("base", 0xDD, "DD prefix", "r += 1\nreturn ix_ops[ARG(1)]()")
-    src.handler("base", 0xFD, "FD prefix", "r += 1\nreturn iy_ops[ARG(1)]()")
+    src.handler("base", 0xCB, "CB prefix", "r_extra += 1\nreturn cb_ops[ARG(1)]()")
+    src.handler("base", 0xED, "ED prefix", "r_extra += 1\nreturn ed_ops[ARG(1)]()")
+    src.handler("base", 0xDD, "DD prefix", "r_extra += 1\nreturn ix_ops[ARG(1)]()")
+    src.handler("base", 0xFD, "FD prefix", "r_extra += 1\nreturn iy_ops[ARG(1)]()")
     for xy in ("ix", "iy"):
         pre = "DD" if xy == "ix" else "FD"
         src.handler(xy, 0xCB, f"{pre} CB prefix",
@@ -574,22 +578,23 @@ def _gen_prefixes(src: _Source) -> None:
         # is accepted directly after a prefix (z80.info "decoding": NONI).
         for opcode in (0xDD, 0xFD):
             src.handler(xy, opcode, f"{pre} {opcode:02X} (prefix ignored)",
-                        "r -= 1\nprefix_at = r\nNEXT(1)\nreturn 4")
+                        "r_extra -= 1\nprefix_at = r\nNEXT(1)\nreturn 4")
 
 
 def _fill_passthrough(src: _Source) -> None:
     """DD/FD followed by an opcode that does not involve HL: the prefix costs
     4 T and the unprefixed instruction runs (Undocumented Z80 Documented, "DD prefix").  The
     prefix's 4 T are added to t around the call so that a port access inside
-    gets its absolute T-state right.  The prefix leaves the Q latch alone
-    (conformance data: DD 37 / DD 3F see the Q of the instruction before)."""
+    gets its absolute T-state right.  The prefix is no instruction of its own
+    for the Q latch (conformance data: DD 37 / DD 3F see the Q of the
+    instruction before), so it does not step the instruction counter."""
     for xy in ("ix", "iy"):
         pre = "DD" if xy == "ix" else "FD"
         for opcode in range(256):
             if src.tables[xy][opcode] is None:
                 name, mnem = src.tables["base"][opcode]
                 src.handler(xy, opcode, f"{pre} {mnem} (prefix ignored)",
-                            f"if q_at == r - 2: q_at = r - 1\nNEXT(1)\nt += 4\nn = {name}()\nt -= 4\nreturn n + 4")
+                            f"NEXT(1)\nt += 4\nn = {name}()\nt -= 4\nreturn n + 4")
 
 
 # ---------------------------------------------------------------------------
@@ -743,13 +748,13 @@ def _gen_ed(src: _Source) -> None:
         src.handler("ed", 0x46 | yyy << 3, f"IM {mode}" + (" (mirror)" if yyy not in (0, 2, 3) else ""),
                     f"im = {mode}\nNEXT(2)\nreturn 8")
     src.handler("ed", 0x47, "LD I,A", "ireg = a\nNEXT(2)\nreturn 9")
-    # LD R,A: r keeps counting upward (the Q/P/EI markers compare against it)
-    # while its low 7 bits become A's; bit 7 is stored apart.
-    src.handler("ed", 0x4F, "LD R,A", "r7 = a & 0x80\nr += 1 + ((a - r - 1) & 0x7F)\nNEXT(2)\nreturn 9")
+    # LD R,A: the instruction counter r runs on (the markers compare against
+    # it); r_extra is set so that the low 7 bits of R become A's.
+    src.handler("ed", 0x4F, "LD R,A", "r7 = a & 0x80\nr_extra = a - r\nNEXT(2)\nreturn 9")
     src.handler("ed", 0x57, "LD A,I",
                 "a = ireg\nf = (f & 0x01) | SZ53[a] | (0x04 if iff2 else 0)\np_at = r\nFLAGS_WRITTEN\nNEXT(2)\nreturn 9")
     src.handler("ed", 0x5F, "LD A,R",
-                "a = r7 | (r & 0x7F)\nf = (f & 0x01) | SZ53[a] | (0x04 if iff2 else 0)\np_at = r\nFLAGS_WRITTEN\nNEXT(2)\nreturn 9")
+                "a = r7 | ((r + r_extra) & 0x7F)\nf = (f & 0x01) | SZ53[a] | (0x04 if iff2 else 0)\np_at = r\nFLAGS_WRITTEN\nNEXT(2)\nreturn 9")
     src.handler("ed", 0x67, "RRD",
                 "ea = h << 8 | l\nv = READ(ea)\nWRITE(ea, ((a << 4) | (v >> 4)) & 0xFF)\na = (a & 0xF0) | (v & 0x0F)\n"
                 "f = (f & 0x01) | SZ53P[a]\nwz = (ea + 1) & 0xFFFF\nFLAGS_WRITTEN\nNEXT(2)\nreturn 18")
@@ -842,6 +847,7 @@ def _gen_block(src: _Source) -> None:
 
 _CORE_HEAD = '''
 def build(bus):
+    count = itertools.count
     memory = bus.memory
     bus_read, bus_write = bus.read, bus.write
     io_read, io_write = bus.io_read, bus.io_write
@@ -854,7 +860,8 @@ def build(bus):
     ix = iy = 0
     sp = 0xFFFF
     pc = wz = ireg = 0
-    r = 0x100          # M1 counter; R = r7 | (r & 0x7F)
+    r = 0x100          # instruction counter (one M1 each)
+    r_extra = -0x100   # further M1s of prefixed instructions; R = r7 | ((r + r_extra) & 0x7F)
     r7 = 0
     im = iff1 = iff2 = 0
     q_at = p_at = ei_at = -1   # r at the last flag write / LD A,I|R / EI
@@ -875,8 +882,10 @@ _CORE_TAIL = '''
         write_floor, hook_lo, hook_hi = bus.write_floor, bus.read_hook_lo, bus.read_hook_hi
 
     def renormalise_r():
-        """Keep the M1 counter a small int; the markers move with it."""
-        nonlocal r, q_at, p_at, ei_at, prefix_at
+        """Keep the counters small ints; the markers move with r, and the
+        shifts are multiples of 128 so R keeps its value."""
+        nonlocal r, r_extra, q_at, p_at, ei_at, prefix_at
+        r_extra = (r_extra & 0x7F) - 0x80
         if r > 0x10000000:
             delta = r - (0x1000 | (r & 0x7F))
             r -= delta
@@ -950,9 +959,11 @@ _CORE_TAIL = '''
                 return "until"
             # one instruction only while an interrupt waits (EI delay, prefix)
             stop = t + 1 if (nmi_pending or (int_line and iff1)) else until
-            while t < stop:
-                r += 1
+            for r in count(r + 1):
+                if t >= stop:
+                    break
                 t += ops[mem[pc]]()
+            r -= 1          # the count drawn for the instruction not run
 
     def step():
         nonlocal t, r
@@ -971,21 +982,22 @@ _CORE_TAIL = '''
     def get_state():
         return {
             "pc": pc, "sp": sp, "a": a, "b": b, "c": c, "d": d, "e": e, "f": f, "h": h, "l": l,
-            "i": ireg, "r": r7 | (r & 0x7F), "ei": int(ei_at == r), "wz": wz, "ix": ix, "iy": iy,
+            "i": ireg, "r": r7 | ((r + r_extra) & 0x7F), "ei": int(ei_at == r), "wz": wz, "ix": ix, "iy": iy,
             "af_": af_, "bc_": bc_, "de_": de_, "hl_": hl_, "im": im,
             "p": int(p_at == r), "q": f if q_at == r else 0, "iff1": iff1, "iff2": iff2,
             "halted": halted, "tstates": t,
         }
 
     def set_state(s):
-        nonlocal pc, sp, a, b, c, d, e, f, h, l, ireg, r, r7, ei_at, prefix_at, wz, ix, iy
+        nonlocal pc, sp, a, b, c, d, e, f, h, l, ireg, r, r_extra, r7, ei_at, prefix_at, wz, ix, iy
         nonlocal af_, bc_, de_, hl_, im, p_at, q_at, iff1, iff2, halted, t
         pc, sp, a, b, c, d, e, f, h, l = s["pc"], s["sp"], s["a"], s["b"], s["c"], s["d"], s["e"], s["f"], s["h"], s["l"]
         ireg, wz, ix, iy = s["i"], s["wz"], s["ix"], s["iy"]
         af_, bc_, de_, hl_ = s["af_"], s["bc_"], s["de_"], s["hl_"]
         im, iff1, iff2, halted, t = s["im"], s["iff1"], s["iff2"], s["halted"], s["tstates"]
         r7 = s["r"] & 0x80
-        r = 0x1000 | (s["r"] & 0x7F)
+        r = 0x1000
+        r_extra = s["r"] & 0x7F
         ei_at = r if s["ei"] else -1
         prefix_at = -1
         p_at = r if s["p"] else -1
@@ -1073,6 +1085,7 @@ def _generate() -> tuple[str, dict[str, list[str]]]:
 
 GENERATED_SOURCE, MNEMONICS = _generate()
 _namespace: dict = {
+    "itertools": itertools,
     "SZ53": _flags.SZ53, "SZ53P": _flags.SZ53P, "PARITY": _flags.PARITY,
     "ADD_FLAGS": _flags.ADD_FLAGS, "SUB_FLAGS": _flags.SUB_FLAGS, "CP_FLAGS": _flags.CP_FLAGS,
     "INC_FLAGS": _flags.INC_FLAGS, "DEC_FLAGS": _flags.DEC_FLAGS,
