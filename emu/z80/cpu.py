@@ -1227,9 +1227,18 @@ class Z80:
 
     def __getattr__(self, name: str):
         # Convenience register access: cpu.pc, cpu.a ... (read-only views).
-        if name in STATE_FIELDS:
+        if name in _REGISTER_VIEWS:
             return self._get_state()[name]
         raise AttributeError(name)
+
+    def __setattr__(self, name: str, value) -> None:
+        # cpu.pc = ... would otherwise silently create an unused attribute.
+        if name in _REGISTER_VIEWS:
+            raise AttributeError(f"Z80.{name} is read-only; use set_state({{{name!r}: ...}})")
+        super().__setattr__(name, value)
+
+
+_REGISTER_VIEWS = frozenset(STATE_FIELDS) - {"tstates", "halted"}
 
 
 if __name__ == "__main__":

@@ -301,3 +301,14 @@ def test_singlestep_sample_from_conformance(conformance):
         for name in FIELDS:
             assert got[name] == case["final"][name], f"{case['name']}: {name}"
         assert taken == len(case["cycles"]), case["name"]
+
+
+def test_register_views_are_read_only():
+    cpu, _bus = make_cpu(b"", a=0x12)
+    assert cpu.a == 0x12 and cpu.pc == ORG
+    with pytest.raises(AttributeError, match="set_state"):
+        cpu.pc = 0x2000
+    assert cpu.pc == ORG
+    cpu.tstates = 500                   # tstates and halted are settable
+    cpu.halted = True
+    assert cpu.get_state()["tstates"] == 500 and cpu.halted
