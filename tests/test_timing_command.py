@@ -1,0 +1,106 @@
+"""``mm5 timing``: measured periods against the static count and the manual."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from emu import driver_model as dm
+from emu.cli import main
+from emu.trs80.clock import CLOCK_HZ
+
+
+@pytest.fixture(scope="module")
+def results():
+    import io
+    import contextlib
+
+    buffer = io.StringIO()
+    with contextlib.redirect_stdout(buffer):
+        code = main(["timing", "--delays", "0,50,100", "--conts", "1,126,1000", "--steps", "4",
+                     "--json"])
+    assert code == 0
+    return json.loads(buffer.getvalue())
+
+
+def test_delay_sweep_measured_equals_static_pass_length(results):
+    for row in results["delay_sweep"]:
+        cont = dm.cont_for_delay(row["delay"])
+        assert row["cont"] == cont
+        for s, m in row["by_motors"].items():
+            assert m["intervals"] == 3
+            assert m["distinct_tstates"] == [dm.pass_tstates(cont, int(s))], (
+                f"D={row['delay']} s={s}: measured {m['distinct_tstates']}, static "
+                f"{dm.pass_tstates(cont, int(s))}")
+
+
+def test_delay_fit_is_near_the_manual_line(results):
+    fit = results["delay_fits"]["1"]
+    # VII-A: 1.2 ms + 0.03 ms per D; the rounding of CONT (26 T per turn)
+    # keeps each period within 13 T = 7.3 us of it (docs/driver.md section 7).
+    half_turn_ms = 13 / CLOCK_HZ * 1000
+    assert abs(fit["intercept_ms"] - 1.2) < 2 * half_turn_ms
+    assert abs(fit["slope_ms_per_d"] - 0.03) < 2 * half_turn_ms / 50
+    assert fit["max_manual_difference_us"] <= half_turn_ms * 1000 + 1e-9
+
+
+def test_cont_sweep_and_motor_count_fits(results):
+    for row in results["cont_sweep"]:
+        assert row["tstates"] == dm.pass_tstates(row["cont"], 1)
+    fit = results["cont_fit"]
+    assert fit["slope_tstates_per_turn"] == pytest.approx(dm.delay_iteration_tstates())
+    assert fit["intercept_tstates"] == pytest.approx(dm.pass_tstates(1, 1)
+                                                     - dm.delay_iteration_tstates())
+    motor_fit = results["motor_count"]["fit"]
+    assert motor_fit["slope_tstates_per_motor"] == pytest.approx(dm.step_extra_tstates())
+
+
+def test_figure_29_and_first_write(results):
+    f29 = results["figure_29"]
+    cont = dm.cont_for_delay(50)
+    assert dict((int(t), n) for t, n in f29["base_intervals"]) == {
+        dm.pass_tstates(cont, 1): 17, dm.pass_tstates(cont, 2): 3}
+    assert results["first_latch_write"]["t"] == results["first_latch_write"]["static"]
+
+
+def test_table_3_slips_exactly_when_faster_than_the_rate(results):
+    rates = {"none": 525, "half": 370, "rated": 230}    # Table 3
+    seen = set()
+    for entry in results["table_3"]:
+        assert entry["table_3_rate"] == rates[entry["load"]]
+        for s, m in entry["by_motors"].items():
+            period = m["period_tstates"]
+            assert period == dm.pass_tstates(dm.cont_for_delay(entry["delay"]), int(s))
+            too_fast = period * entry["table_3_rate"] < CLOCK_HZ
+            seen.add(too_fast)
+            assert (m["shoulder_slipped"] > 0) == too_fast, (
+                f"D={entry['delay']} load {entry['load']} s={s}: period {period} T, "
+                f"slipped {m['shoulder_slipped']}")
+    assert seen == {True, False}
+
+
+def test_text_report_and_plot(capsys, tmp_path):
+    png = tmp_path / "timing.png"
+    code = main(["timing", "--delays", "0,20", "--conts", "1,2", "--steps", "3",
+                 "--plot", str(png)])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    assert "measured = static count (docs/driver.md) in" in out and "DISAGREEMENT" not in out
+    assert png.read_bytes().startswith(b"\x89PNG\r\n\x1a\n")
+    assert [p.name for p in tmp_path.iterdir()] == ["timing.png"]
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--delays", "-1"], "--delays: -1 is outside"),
+    (["--delays", "5,x"], "--delays: 'x'"),
+    (["--conts", "70000"], "--conts: 70000 is outside"),
+    (["--steps", "1"], "--steps 1"),
+    (["--arm", "0"], "--arm 0"),
+    (["--plot", "t.txt"], "--plot t.txt"),
+])
+def test_bad_input(capsys, tmp_path, argv, message):
+    code = main(["timing", *argv])
+    out, err = capsys.readouterr()
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and message in err, err
