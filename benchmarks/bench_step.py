@@ -1,0 +1,40 @@
+"""Speed of @STEP on the emulated Model I: a full-range move of all six motors.
+
+Two @STEPs at D = 50 (CONT 126; under the no-load rate, so nothing slips)
+from the Table 13 start pose: first to one end (base to -85.5 deg, shoulder
+to -29.7 deg, ...), then the whole sweep to the other end (base +85.5 deg:
+2800 steps, shoulder 2500, elbow 1100, wrists 600 each, hand 1600 after the
+J6 compensation for the elbow).  The Table 17 bytes run through the CPU, the
+card latches every pattern, the arm model turns each into a step event.
+
+extra_info: the emulated T-states of the two calls, the emulated seconds, and
+``emulated_to_wall`` = emulated time / wall time (record_speed's
+``ratio_to_trs80`` is the same figure from the benchmark's mean).
+"""
+
+from emu.armbasic import StepRunner
+from emu.trs80.clock import CLOCK_HZ
+
+TO_ONE_END = (-1400, 900, -300, 300, -300, 0)
+FULL_SWEEP = (2800, -2500, 1100, -600, 600, 500)
+DELAY = 50
+
+
+def full_range_move():
+    runner = StepRunner(1)
+    calls = [runner.step(DELAY, *TO_ONE_END), runner.step(DELAY, *FULL_SWEEP)]
+    return runner, calls
+
+
+def test_full_range_move_all_six_motors(benchmark, record_speed):
+    runner, calls = benchmark.pedantic(full_range_move, rounds=3, iterations=1)
+    sweep = calls[1]
+    # every step made: nothing slipped or stalled on the sweep
+    assert sweep.slipped == [0] * 6 and sweep.stalled == [0] * 6
+    assert [abs(n) for n in sweep.steps_made] == [abs(n) for n in sweep.del_words]
+    tstates = sum(c.tstates for c in calls)
+    record_speed(benchmark, tstates)
+    emulated_s = tstates / CLOCK_HZ
+    benchmark.extra_info["emulated_seconds"] = round(emulated_s, 4)
+    benchmark.extra_info["steps_per_motor"] = [abs(n) for n in sweep.steps_made]
+    benchmark.extra_info["emulated_to_wall"] = round(emulated_s / benchmark.stats.stats.mean, 2)
