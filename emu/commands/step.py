@@ -12,6 +12,13 @@ directly (D is then only shown beside the manual's 1.2 + 0.03 D).
 Several @STEPs in one run: ``--then "D,J1,...,J6"`` (repeatable) runs further
 calls on the same machine, card and arm, so PHASE and the arm's position
 carry over, exactly as successive @STEP statements of a BASIC program did.
+``--cont N`` applies to every call.  Between calls nothing runs: the next
+STEP starts right after the previous RET (BASIC's own time is not modelled).
+
+Times: ``t`` in the JSON and the report counts T-states from the first
+T-state of that call's STEP; ``--events`` files keep the arm's absolute
+machine T-state (``tstate``) and seconds, and the report names the T-state at
+which the first STEP began (17: the stub's CALL takes 17 T from power-on).
 """
 
 from __future__ import annotations
@@ -24,7 +31,8 @@ import sys
 
 NAME = "step"
 HELP = """ARMBASIC's @STEP D,J1,...,J6 (VII-A) on the emulated Model I running the Table 17 driver:
-  mm5 step 50 21 3 --plot fig29.png      (Figure 29: base 21 steps, shoulder 3, D = 50)"""
+  mm5 step 50 21 3 --plot fig29.png      (Figure 29: base 21 steps, shoulder 3, D = 50)
+  mm5 step 50 21 3 --then 50,-21,-3 --json    (two @STEPs; PHASE and the arm carry over)"""
 
 EVENT_SUFFIXES = (".csv", ".npz")
 TEXT_DIAGRAM_COLUMNS = 60
@@ -134,7 +142,7 @@ def run(args) -> int:
     if args.load_condition not in ("none", "half", "rated"):
         raise UserError(f"--load-condition {args.load_condition}: choose none, half or rated "
                         "(Table 3)")
-    _check_output(args.events, "--events", armbasic_event_suffixes())
+    _check_output(args.events, "--events", EVENT_SUFFIXES)
     _check_output(args.vcd, "--vcd", (".vcd",))
     _check_output(args.plot, "--plot", (".png",))
     load = None if args.load is None else parse_address(args.load)
@@ -144,10 +152,7 @@ def run(args) -> int:
         try:
             values = armbasic.normalise_joints(joints)
             armbasic.compensate_hand(values, _coupling())
-            if cont is None:
-                armbasic.delay_to_cont(delay)
-            else:
-                armbasic.delay_to_cont(delay)
+            armbasic.delay_to_cont(delay)   # D is checked even when --cont is given
         except UserError as exc:
             raise UserError(f"{what}{exc}") from None
 
@@ -165,10 +170,6 @@ def run(args) -> int:
         for line in written:
             print(line)
     return 0
-
-
-def armbasic_event_suffixes() -> tuple[str, ...]:
-    return EVENT_SUFFIXES
 
 
 def _coupling() -> int:
@@ -236,7 +237,8 @@ def _describe_port(runner) -> str:
 
 
 def text_diagram(runner, calls, columns: int = TEXT_DIAGRAM_COLUMNS) -> list[str]:
-    """Figure 29 in characters: '|' a step made, 'x' slipped, 's' stalled."""
+    """Figure 29 in characters, one column per 1/60 of the run: '|' steps made,
+    'x' steps slipped, 's' stalled, '!' made and lost in the same column."""
     import numpy as np
     from emu import armbasic
 
@@ -245,14 +247,20 @@ def text_diagram(runner, calls, columns: int = TEXT_DIAGRAM_COLUMNS) -> list[str
     events = np.concatenate([c.events for c in calls])
     lines = []
     for motor in sorted({int(m) for m in events["motor"]}):
-        row = [" "] * columns
+        made = [False] * columns
+        lost = [None] * columns
         for ev in events[events["motor"] == motor]:
             col = min(columns - 1, (int(ev["tstate"]) - origin) * columns // span)
-            mark = "x" if ev["slipped"] else "s" if ev["stalled"] else \
-                "?" if ev["indeterminate"] else "|"
-            if row[col] in (" ", "|"):
-                row[col] = mark
-        lines.append(f"  {armbasic.MOTOR_LABELS[motor]:>11} {''.join(row)}")
+            if ev["slipped"]:
+                lost[col] = "x"
+            elif ev["stalled"]:
+                lost[col] = lost[col] or "s"
+            elif ev["indeterminate"]:
+                lost[col] = lost[col] or "?"
+            else:
+                made[col] = True
+        row = "".join("!" if m and l else "|" if m else l or " " for m, l in zip(made, lost))
+        lines.append(f"  {armbasic.MOTOR_LABELS[motor]:>11} {row}")
     if lines:
         end_ms = _ms(span)
         axis = f"0 ms{'':{columns - 14}}{end_ms:7.1f} ms"
@@ -276,7 +284,7 @@ def report_text(runner, calls) -> str:
             f"the card answers {runner.card_base:02X}H-{runner.card_base + 7:02X}H (VI-B)")
     for call in calls:
         add("")
-        add(_call_header(call))
+        add(call.command)
         if call.delay is not None and call.cont == dm.cont_for_delay(call.delay):
             add(f"  D = {call.delay} -> CONT = {call.cont}  (CONT = round(23.496 + 2.04702 D): "
                 "the nearest one-motor pass to 1.2 + 0.03 D ms, docs/driver.md section 7)")
@@ -343,15 +351,11 @@ def report_text(runner, calls) -> str:
     diagram = text_diagram(runner, calls)
     if diagram:
         add("")
-        add("step timing (cf. Figure 29; | step, x slipped, s stalled):")
+        add("step timing (cf. Figure 29; | steps made, x slipped, s stalled, ! made and lost):")
         out.extend(diagram)
     add("")
     out.extend(_final_pose_lines(runner))
     return "\n".join(out) + "\n"
-
-
-def _call_header(call) -> str:
-    return f"{call.command}"
 
 
 def _final_pose_lines(runner) -> list[str]:
