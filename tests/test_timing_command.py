@@ -104,3 +104,13 @@ def test_bad_input(capsys, tmp_path, argv, message):
     out, err = capsys.readouterr()
     assert code == 2 and out == ""
     assert err.count("\n") == 1 and message in err, err
+
+
+def test_lowest_no_slip_delay_is_the_boundary(results):
+    for entry in results["table_3"]:
+        low = entry["lowest_no_slip_delay"]
+        checks = {int(d): c for d, c in entry["lowest_no_slip_check"].items()}
+        threshold = CLOCK_HZ / entry["table_3_rate"]
+        assert checks[low]["shoulder_slipped"] == 0 and checks[low]["period_tstates"] >= threshold
+        assert checks[low - 1]["shoulder_slipped"] > 0
+        assert checks[low - 1]["period_tstates"] < threshold

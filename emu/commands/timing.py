@@ -214,6 +214,20 @@ def measure_all(delays, conts, steps, arm_number=1) -> dict:
                 "shoulder_slipped": call.slipped[1],
                 "shoulder_made": abs(call.steps_made[1]),
                 "slipped_all_motors": sum(call.slipped)}
+        # The smallest D at which a lone motor keeps to the rate, found from
+        # the static period and confirmed by measuring it and D - 1.
+        lowest = next(d for d in range(0, dm.max_delay(1) + 1)
+                      if dm.pass_tstates(dm.cont_for_delay(d), 1) * rate >= CLOCK_HZ)
+        confirm = {}
+        for d_try in (lowest - 1, lowest):
+            if d_try < 0:
+                continue
+            call = bench.call(equal_vector(1, TABLE_3_STEPS, LIFT_ORDER),
+                              dm.cont_for_delay(d_try), load)
+            confirm[d_try] = {"period_tstates": motor_intervals(call, 1)[0],
+                              "shoulder_slipped": call.slipped[1]}
+        entry["lowest_no_slip_delay"] = lowest
+        entry["lowest_no_slip_check"] = confirm
         table3.append(entry)
     runner = bench.default_runner
     return {
@@ -316,6 +330,11 @@ def report_text(results) -> str:
             verdict = ("slips: " + f"{m['shoulder_slipped']} of {TABLE_3_STEPS} shoulder steps lost"
                        if m["shoulder_slipped"] else "no slip")
             add(f"    s={s}: {m['period_tstates']} T = {rate:7.1f} steps/s  -> {verdict}")
+        low = entry["lowest_no_slip_delay"]
+        checks = "; ".join(f"D = {d}: {c['period_tstates']} T, "
+                           f"{c['shoulder_slipped']} slipped"
+                           for d, c in sorted(entry["lowest_no_slip_check"].items()))
+        add(f"    smallest D for a lone motor at this load: {low}  (measured {checks})")
     good, total = all_agree(results)
     add("")
     add(f"measured = static count (docs/driver.md) in {good} of {total} measurements"
