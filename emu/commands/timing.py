@@ -286,7 +286,7 @@ def report_text(results) -> str:
         add(f"  {row['delay']:>5} {row['cont']:>5} {row['manual_ms']:8.4f}" + "".join(cells) + diff)
     add("  least-squares line through the measured periods (period = a + b D ms):")
     for s, fit in sorted(results["delay_fits"].items()):
-        add(f"    s={s}: a = {fit['intercept_ms']:.4f} ms, b = {fit['slope_ms_per_d']:.5f} ms/D"
+        add(f"    s={s}: a = {fit['intercept_ms']:.5f} ms, b = {fit['slope_ms_per_d']:.6f} ms/D"
             f"   (VII-A: 1.2, 0.03; largest |measured - VII-A| {fit['max_manual_difference_us']:.1f} us)")
     add("")
     add("2. step period against CONT, one motor stepping:")
