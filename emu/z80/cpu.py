@@ -59,7 +59,7 @@ from emu.z80.bus import Bus
 # Every closure cell the handlers may read or assign.
 _CELLS = (
     "a f b c d e h l af_ bc_ de_ hl_ ix iy sp pc wz ireg r r_extra r7 im iff1 iff2 "
-    "q_at p_at ei_at prefix_at halted halt_count t stop int_line int_data nmi_pending "
+    "q_at p_at ei_at prefix_at halted halt_count t t_base stop int_line int_data nmi_pending "
     "write_floor hook_lo hook_hi"
 ).split()
 _CELL_RES = [(name, re.compile(r"(?<![\w.])" + name + r"\b")) for name in _CELLS]
@@ -230,7 +230,8 @@ class _Ctx:
 
     def mem_operand(self, disp_at: int) -> tuple[str, str]:
         """(mnemonic, statement computing `ea`) for (HL), or for (IX+d) with
-        the displacement at PC+disp_at (WZ = IX+d: Undocumented Z80 Documented, "MEMPTR"; conformance data)."""
+        the displacement at PC+disp_at.  (IX+d) also sets WZ = IX+d
+        (Undocumented Z80 Documented, "MEMPTR"; conformance data)."""
         if self.xy is None:
             return "(HL)", "ea = h << 8 | l"
         return f"({self.xy.upper()}+d)", f"ea = wz = ({self.xy} + DISP({disp_at})) & 0xFFFF"
@@ -554,9 +555,9 @@ def _gen_io_base(src: _Source) -> None:
     # IN A,(n)                        11011011 nn           ........  11 = 4,3,4    T 9, port A:n
     # WZ: OUT -> A:(n+1)low, IN -> (A:n)+1 (conformance data d3/db)
     src.handler("base", 0xD3, "OUT (n),A",
-                "n = ARG(1)\nio_write(a << 8 | n, a, t + 9)\nwz = a << 8 | ((n + 1) & 0xFF)\nNEXT(2)\nreturn 11")
+                "n = ARG(1)\nio_write(a << 8 | n, a, t_base + t + 9)\nwz = a << 8 | ((n + 1) & 0xFF)\nNEXT(2)\nreturn 11")
     src.handler("base", 0xDB, "IN A,(n)",
-                "port = a << 8 | ARG(1)\na = io_read(port, t + 9) & 0xFF\nwz = (port + 1) & 0xFFFF\nNEXT(2)\nreturn 11")
+                "port = a << 8 | ARG(1)\na = io_read(port, t_base + t + 9) & 0xFF\nwz = (port + 1) & 0xFFFF\nNEXT(2)\nreturn 11")
 
 
 def _gen_prefixes(src: _Source) -> None:
@@ -713,11 +714,11 @@ def _gen_ed(src: _Source) -> None:
         store = "" if rrr == 6 else reg.put("v") + "\n"
         name = "F" if rrr == 6 else reg.name
         src.handler("ed", 0x40 | rrr << 3, f"IN {name},(C)",
-                    f"port = b << 8 | c\nv = io_read(port, t + 10) & 0xFF\n{store}"
+                    f"port = b << 8 | c\nv = io_read(port, t_base + t + 10) & 0xFF\n{store}"
                     f"f = (f & 0x01) | SZ53P[v]\nwz = (port + 1) & 0xFFFF\nFLAGS_WRITTEN\nNEXT(2)\nreturn 12")
         value = "0" if rrr == 6 else reg.get   # OUT (C),0 on NMOS (Undocumented Z80 Documented, "ED prefix")
         src.handler("ed", 0x41 | rrr << 3, f"OUT (C),{'0' if rrr == 6 else reg.name}",
-                    f"port = b << 8 | c\nio_write(port, {value}, t + 10)\nwz = (port + 1) & 0xFFFF\nNEXT(2)\nreturn 12")
+                    f"port = b << 8 | c\nio_write(port, {value}, t_base + t + 10)\nwz = (port + 1) & 0xFFFF\nNEXT(2)\nreturn 12")
     rp = [_BC, _DE, _HL, _SP]
     for pp, pair in enumerate(rp):
         src.handler("ed", 0x42 | pp << 4, f"SBC HL,{pair.name}",
@@ -824,7 +825,7 @@ def _gen_block(src: _Source) -> None:
                          "    else:\n"
                          "        f ^= PARITY[b & 0x07] ^ 0x04\n"
                          "    return 21\n")
-            body = (f"port = b << 8 | c\nn = io_read(port, t + 11) & 0xFF\nwz = (port {sign} 1) & 0xFFFF\n"
+            body = (f"port = b << 8 | c\nn = io_read(port, t_base + t + 11) & 0xFF\nwz = (port {sign} 1) & 0xFFFF\n"
                     f"ea = h << 8 | l\nWRITE(ea, n)\n{hl_step}\nb = (b - 1) & 0xFF\n"
                     f"k = n + ((c {sign} 1) & 0xFF)\n"
                     f"f = SZ53[b] | ((n >> 6) & 0x02) | (0x11 if k > 0xFF else 0) | PARITY[(k & 0x07) ^ b]\n"
@@ -833,7 +834,7 @@ def _gen_block(src: _Source) -> None:
             src.handler("ed", base | 0x02, "IN" + tail, body)
             # --- OUTI/OUTD/OTIR/OTDR: B is decremented before the port write; k = value + L (after the step)
             body = (f"ea = h << 8 | l\nn = READ(ea)\nb = (b - 1) & 0xFF\nport = b << 8 | c\n"
-                    f"io_write(port, n, t + 14)\nwz = (port {sign} 1) & 0xFFFF\n{hl_step}\n"
+                    f"io_write(port, n, t_base + t + 14)\nwz = (port {sign} 1) & 0xFFFF\n{hl_step}\n"
                     f"k = n + l\n"
                     f"f = SZ53[b] | ((n >> 6) & 0x02) | (0x11 if k > 0xFF else 0) | PARITY[(k & 0x07) ^ b]\n"
                     f"FLAGS_WRITTEN\n")
@@ -868,7 +869,8 @@ def build(bus):
     prefix_at = -1             # r at the last ignored DD/FD prefix (no interrupt after it)
     halted = False
     halt_count = 0
-    t = 0
+    t = 0              # T-states since t_base (kept small: run() rebases it)
+    t_base = 0
     stop = 0
     int_line = False
     int_data = 0xFF
@@ -935,9 +937,13 @@ _CORE_TAIL = '''
         return 13
 
     def run(until):
-        nonlocal t, r, stop, halted
+        nonlocal t, t_base, r, stop, halted
         refresh_bus()
         renormalise_r()
+        # Count from 0 inside the run: small ints stay on CPython's fast path.
+        t_base += t
+        t = 0
+        until -= t_base
         ops = base_ops
         mem = memory
         halts_at_entry = halt_count
@@ -985,16 +991,17 @@ _CORE_TAIL = '''
             "i": ireg, "r": r7 | ((r + r_extra) & 0x7F), "ei": int(ei_at == r), "wz": wz, "ix": ix, "iy": iy,
             "af_": af_, "bc_": bc_, "de_": de_, "hl_": hl_, "im": im,
             "p": int(p_at == r), "q": f if q_at == r else 0, "iff1": iff1, "iff2": iff2,
-            "halted": halted, "tstates": t,
+            "halted": halted, "tstates": t_base + t,
         }
 
     def set_state(s):
         nonlocal pc, sp, a, b, c, d, e, f, h, l, ireg, r, r_extra, r7, ei_at, prefix_at, wz, ix, iy
-        nonlocal af_, bc_, de_, hl_, im, p_at, q_at, iff1, iff2, halted, t
+        nonlocal af_, bc_, de_, hl_, im, p_at, q_at, iff1, iff2, halted, t, t_base
         pc, sp, a, b, c, d, e, f, h, l = s["pc"], s["sp"], s["a"], s["b"], s["c"], s["d"], s["e"], s["f"], s["h"], s["l"]
         ireg, wz, ix, iy = s["i"], s["wz"], s["ix"], s["iy"]
         af_, bc_, de_, hl_ = s["af_"], s["bc_"], s["de_"], s["hl_"]
-        im, iff1, iff2, halted, t = s["im"], s["iff1"], s["iff2"], s["halted"], s["tstates"]
+        im, iff1, iff2, halted = s["im"], s["iff1"], s["iff2"], s["halted"]
+        t_base, t = s["tstates"], 0
         r7 = s["r"] & 0x80
         r = 0x1000
         r_extra = s["r"] & 0x7F
@@ -1004,11 +1011,11 @@ _CORE_TAIL = '''
         q_at = r if s["q"] else -1
 
     def set_tstates(value):
-        nonlocal t
-        t = value
+        nonlocal t, t_base
+        t_base, t = value, 0
 
     def get_tstates():
-        return t
+        return t_base + t
 
     def set_int_line(level):
         nonlocal int_line, stop
