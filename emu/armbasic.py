@@ -192,6 +192,8 @@ class StepCall:
     latch_writes: list[tuple[int, int, int]] = field(default_factory=list)
     #: OUTs no device claimed during this call: (port, value, t from STEP)
     unclaimed_writes: list[tuple[int, int, int]] = field(default_factory=list)
+    #: True when CONT was given directly rather than mapped from D
+    cont_given: bool = False
 
     # -- what the arm did ---------------------------------------------------------------
     @property
@@ -287,7 +289,10 @@ class StepCall:
         while len(joints) > 1 and joints[-1] == 0:
             joints.pop()
         head = str(self.delay) if self.delay is not None else f"CONT={self.cont}"
-        return "@STEP " + ",".join([head] + [str(j) for j in joints])
+        text = "@STEP " + ",".join([head] + [str(j) for j in joints])
+        if self.cont_given and self.delay is not None:
+            text += f" (CONT {self.cont} given directly)"
+        return text
 
 
 class StepRunner:
@@ -406,7 +411,8 @@ class StepRunner:
             if delay is not None:
                 delay_to_cont(delay)      # still checked: a D out of range is an error
         sent = compensate_hand(values, self.coupling)
-        return self._call(sent, cont_word, joints=values, delay=delay)
+        return self._call(sent, cont_word, joints=values, delay=delay,
+                          cont_given=cont is not None)
 
     def call_driver(self, del_words: Sequence[int], cont: int) -> StepCall:
         """Write CONT and DEL[0..5] exactly as given and CALL STEP."""
@@ -416,7 +422,8 @@ class StepRunner:
         words = [check_step_count(v, f"DEL[{i}]") for i, v in enumerate(words)]
         return self._call(words, check_cont(cont), joints=words, delay=None)
 
-    def _call(self, del_words: list[int], cont: int, *, joints, delay) -> StepCall:
+    def _call(self, del_words: list[int], cont: int, *, joints, delay,
+              cont_given: bool = True) -> StepCall:
         machine, cpu = self.machine, self.machine.cpu
         # ARMBASIC's POKEs: CONT and the six DEL words (the driver leaves DEL
         # holding |n|, "input parameters altered", so all six are written).
@@ -447,7 +454,7 @@ class StepRunner:
                      for port, value, t in machine.unclaimed_writes[unclaimed_before:]]
         call = StepCall(len(self.calls), delay, cont, tuple(joints), tuple(del_words),
                         start, end - start, phase_before, self.phase_bytes,
-                        events.copy(), latch, unclaimed)
+                        events.copy(), latch, unclaimed, cont_given)
         self.calls.append(call)
         return call
 

@@ -83,7 +83,8 @@ def test_then_carries_phase_and_returns_the_arm(capsys):
 def test_cont_given_directly(capsys):
     code, out, _ = run_cli(capsys, "50", "2", "--cont", "7", "--json")
     call = json.loads(out)["calls"][0]
-    assert call["cont"] == 7
+    assert call["cont"] == 7 and call["cont_given"] is True
+    assert call["command"] == "@STEP 50,2 (CONT 7 given directly)"
     assert call["period"]["intervals"][0]["tstates"] == dm.pass_tstates(7, 1)
 
 

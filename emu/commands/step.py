@@ -270,7 +270,6 @@ def text_diagram(runner, calls, columns: int = TEXT_DIAGRAM_COLUMNS) -> list[str
 
 def report_text(runner, calls) -> str:
     from emu import armbasic
-    from emu import driver_model as dm
 
     out = []
     add = out.append
@@ -285,12 +284,14 @@ def report_text(runner, calls) -> str:
     for call in calls:
         add("")
         add(call.command)
-        if call.delay is not None and call.cont == dm.cont_for_delay(call.delay):
+        if not call.cont_given:
             add(f"  D = {call.delay} -> CONT = {call.cont}  (CONT = round(23.496 + 2.04702 D): "
                 "the nearest one-motor pass to 1.2 + 0.03 D ms, docs/driver.md section 7)")
         else:
             add(f"  CONT = {call.cont} given directly"
-                + (" (0 = 65536 delay turns, the LONGEST delay)" if call.cont == 0 else ""))
+                + (" (0 = 65536 delay turns, the LONGEST delay)" if call.cont == 0 else "")
+                + (f"; D = {call.delay} is only shown beside VII-A's 1.2 + 0.03 D"
+                   if call.delay is not None else ""))
         if call.del_words[armbasic.HAND] != call.joints[armbasic.HAND]:
             add(f"  J6 compensated for the elbow (VII-A, IV-C): DEL[5] = J6 + "
                 f"{runner.coupling} x J3 = {call.del_words[armbasic.HAND]}")
@@ -405,6 +406,7 @@ def report_json(runner, calls) -> dict:
             "command": call.command,
             "delay": call.delay,
             "cont": call.cont,
+            "cont_given": call.cont_given,
             "joints": list(call.joints),
             "del_words": list(call.del_words),
             "start_tstate": call.start_tstate,
