@@ -32,6 +32,7 @@ CONT 0000", ARRAY = 0002"; relative to ARRAY: DEL +00H (6 words), SUM +0CH
 
 from __future__ import annotations
 
+import functools
 import operator
 from dataclasses import dataclass, field
 from typing import Sequence
@@ -371,8 +372,10 @@ class Block:
     def instructions(self) -> list[Instruction]:
         return [i for i in LISTING if self.start <= i.addr < self.end]
 
-    @property
+    @functools.cached_property
     def tstates(self) -> int:
+        # A constant of the listing, summed once: latch_schedule asks for it
+        # for every motor slot of every pass.
         return sum(i.tstates for i in self.instructions)
 
 

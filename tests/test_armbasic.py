@@ -9,8 +9,6 @@ static T-state count of every latch write from the Zilog instruction timings
 
 from __future__ import annotations
 
-import functools
-
 import pytest
 from hypothesis import example, given, settings, strategies as st
 
@@ -24,16 +22,6 @@ from peripherals.arm import ELBOW_TO_HAND_COUPLING, MiniMoverArm
 CROSSING_LOAD = 0x7E4A
 
 _RUNNERS: dict = {}
-
-
-@pytest.fixture(scope="module", autouse=True)
-def _cached_block_sums():
-    """latch_schedule re-adds each block's Zilog counts for every slot; the
-    sums are constants of the listing, so memoise them here (speed only:
-    the same function, the same numbers) to keep the +-32767 cases quick."""
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(dm, "_t", functools.lru_cache(maxsize=None)(dm._t))
-        yield
 
 
 def shared_runner(load):
