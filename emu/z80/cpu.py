@@ -576,16 +576,17 @@ def _gen_prefixes(src: _Source) -> None:
         # A DD/FD prefix followed by another DD/FD acts as a 4 T NOP and the
         # next prefix begins a new instruction (Undocumented Z80 Documented,
         # "DD prefix"): the look-ahead M1 count is given back.  No interrupt
-        # is accepted directly after a prefix (z80.info "decoding": NONI).
+        # is accepted directly after a prefix (z80.info "decoding": NONI),
+        # and a prefix leaves the Q latch as it was (see _fill_passthrough).
         for opcode in (0xDD, 0xFD):
             src.handler(xy, opcode, f"{pre} {opcode:02X} (prefix ignored)",
-                        "r_extra -= 1\nprefix_at = r\nNEXT(1)\nreturn 4")
+                        "r_extra -= 1\nprefix_at = r\nif q_at == r - 1: q_at = r\nNEXT(1)\nreturn 4")
 
 
 def _fill_passthrough(src: _Source) -> None:
     """DD/FD followed by an opcode that does not involve HL: the prefix costs
-    4 T and the unprefixed instruction runs (Undocumented Z80 Documented, "DD prefix").  The
-    prefix's 4 T are added to t around the call so that a port access inside
+    4 T and the unprefixed instruction runs (Undocumented Z80 Documented,
+    "DD prefix").  The prefix's 4 T are added to t around the call so that a port access inside
     gets its absolute T-state right.  The prefix is no instruction of its own
     for the Q latch (conformance data: DD 37 / DD 3F see the Q of the
     instruction before), so it does not step the instruction counter."""

@@ -312,3 +312,16 @@ def test_register_views_are_read_only():
     cpu.tstates = 500                   # tstates and halted are settable
     cpu.halted = True
     assert cpu.get_state()["tstates"] == 500 and cpu.halted
+
+
+def test_ignored_prefixes_leave_the_q_latch_alone():
+    # SingleStepTests dd_37: SCF after a DD prefix sees the Q of the
+    # instruction before the prefix; a chain of prefixes behaves the same.
+    # CP 28H with A = 0 writes F with 5/3 set (from the operand); SCF then
+    # takes 5/3 from (Q ^ F) | A = 0.  Had a prefix cleared Q: F | A = 28H.
+    for prefixes in (b"", b"\xDD", b"\xDD\xFD", b"\xFD\xFD\xDD"):
+        code = bytes([0xFE, 0x28]) + prefixes + bytes([0x37])
+        cpu, _bus = make_cpu(code, a=0x00)
+        while cpu.get_state()["pc"] < ORG + len(code):
+            cpu.step()
+        assert cpu.get_state()["f"] & 0x28 == 0, code.hex()
