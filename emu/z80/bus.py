@@ -18,8 +18,9 @@ for it:
   whose pins contain 'i': OUT (n),A and IN A,(n) -> 9, OUT (C),r and
   IN r,(C) -> 10, INI/IND -> 11, OUTI/OUTD -> 14).
 
-The bus attributes are read by the core when ``Z80.run``/``Z80.step`` begins,
-so a machine that changes them between runs is seen on the next call.
+The bus attributes and methods are looked up by the core when ``Z80.run`` /
+``Z80.step`` begins, so a machine that changes them between runs is seen on
+the next call.
 """
 
 from __future__ import annotations

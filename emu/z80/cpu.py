@@ -880,8 +880,11 @@ def build(bus):
 
 _CORE_TAIL = '''
     def refresh_bus():
-        """Pick up the bus attributes (they may change between runs)."""
-        nonlocal write_floor, hook_lo, hook_hi
+        """Pick up the bus's attributes and methods (they may change between runs)."""
+        nonlocal memory, bus_read, bus_write, io_read, io_write, write_floor, hook_lo, hook_hi
+        memory = bus.memory
+        bus_read, bus_write = bus.read, bus.write
+        io_read, io_write = bus.io_read, bus.io_write
         write_floor, hook_lo, hook_hi = bus.write_floor, bus.read_hook_lo, bus.read_hook_hi
 
     def renormalise_r():
