@@ -488,7 +488,7 @@ def plot_step_timing(calls: Sequence[StepCall], path, title: str = "") -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from peripherals.run_record import atomic_write
+    from emu.files import save_figure
 
     if not calls:
         raise UserError("no @STEP call to plot")
@@ -532,8 +532,4 @@ def plot_step_timing(calls: Sequence[StepCall], path, title: str = "") -> None:
     ax.set_title(title or "Step timing diagram (cf. Figure 29): "
                  + "; ".join(c.command for c in calls))
     fig.tight_layout()
-    try:
-        atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=110,
-                                                 metadata={"Software": None}), binary=True)
-    finally:
-        plt.close(fig)
+    save_figure(fig, path)

@@ -718,21 +718,9 @@ def linear_fit(xs: Sequence[float], ys: Sequence[float]) -> tuple[float, float]:
 # --------------------------------------------------------------------------
 
 def _save_figure(fig, path) -> None:
-    import os
-    import tempfile
-    from pathlib import Path
+    from emu.files import save_figure
 
-    target = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=target.name + ".",
-                               suffix=".tmp.png")
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=110, format="png", metadata={"Software": None})
-        os.chmod(tmp, 0o644)   # mkstemp makes it 0600
-        os.replace(tmp, target)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    save_figure(fig, path)
 
 
 def plot_step_timing(schedule: Schedule, path, title: str = "") -> None:
@@ -757,7 +745,6 @@ def plot_step_timing(schedule: Schedule, path, title: str = "") -> None:
         ax.set_title(title)
     fig.tight_layout()
     _save_figure(fig, path)
-    plt.close(fig)
 
 
 def plot_period_vs_delay(path, delays: Sequence[int] = range(0, 201)) -> None:
@@ -784,4 +771,3 @@ def plot_period_vs_delay(path, delays: Sequence[int] = range(0, 201)) -> None:
     diff.grid(True, alpha=0.3)
     fig.tight_layout()
     _save_figure(fig, path)
-    plt.close(fig)

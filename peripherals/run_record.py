@@ -16,11 +16,12 @@ from __future__ import annotations
 import csv
 import io
 import os
-import tempfile
 from fractions import Fraction
 from typing import Callable, Iterable, Sequence
 
 import numpy as np
+
+from emu.files import atomic_write
 
 MOTOR_NAMES = ("base", "shoulder", "elbow", "wrist_right", "wrist_left", "hand")
 
@@ -56,27 +57,6 @@ LATCH_DTYPE = np.dtype([
     ("motor", np.int8),
     ("energised", np.uint8),
 ])
-
-
-def atomic_write(path: str | os.PathLike, fill: Callable[[io.IOBase], None],
-                 binary: bool = False) -> None:
-    """Write ``path`` whole or not at all: ``fill(fileobj)`` writes into a
-    temporary file in the same folder, which then replaces ``path``."""
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=os.path.basename(path), dir=folder)
-    try:
-        mode = "wb" if binary else "w"
-        kwargs = {} if binary else {"encoding": "utf-8", "newline": ""}
-        with os.fdopen(fd, mode, **kwargs) as f:
-            fill(f)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
 
 
 # ---------------------------------------------------------------- CSV / NPZ

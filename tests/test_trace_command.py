@@ -51,7 +51,7 @@ def test_trace_output_file_is_written_whole(program, tmp_path, capsys):
     assert main(["trace", str(program), "--org", "4200H", "-o", str(target)]) == 0
     text = target.read_text()
     assert text.splitlines()[-1].startswith("-- HALT at 420DH")
-    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".trace-")] == []
+    assert [p.name for p in tmp_path.iterdir() if p.name.endswith(".tmp")] == []
 
 
 def test_trace_rejects_model1_options_on_the_bare_machine(program, capsys):

@@ -28,9 +28,7 @@ Every error is a :class:`emu.errors.UserError` whose message is one line,
 from __future__ import annotations
 
 import argparse
-import os
 import sys
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -38,6 +36,7 @@ if __package__ in (None, ""):  # run as a script: python tools/assemble.py
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from emu.errors import UserError  # noqa: E402
+from emu.files import write_bytes  # noqa: E402
 from emu.z80 import isa  # noqa: E402
 from tools import objformats  # noqa: E402
 from tools.expressions import (  # noqa: E402
@@ -941,25 +940,8 @@ def assemble_file(path, defines: dict | None = None, org: int = 0,
 
 
 def write_atomic(path, data: bytes) -> None:
-    """Write the whole file or nothing (temp file in the same folder)."""
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    try:
-        fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp", dir=folder)
-    except OSError as exc:
-        raise UserError(f"{path}: cannot write: {exc.strerror or exc}") from None
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except BaseException as exc:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        if isinstance(exc, OSError):
-            raise UserError(f"{path}: cannot write: {exc.strerror or exc}") from None
-        raise
+    """Write the whole file or nothing (emu.files.atomic_write)."""
+    write_bytes(path, data)
 
 
 FORMATS = ("bin", "hex", "cmd", "cas")

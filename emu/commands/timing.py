@@ -348,7 +348,7 @@ def plot(results, path) -> None:
     import matplotlib.pyplot as plt
 
     from emu import driver_model as dm
-    from peripherals.run_record import atomic_write
+    from emu.files import save_figure
 
     rows = results["delay_sweep"]
     ds = [r["delay"] for r in rows]
@@ -373,11 +373,7 @@ def plot(results, path) -> None:
     diff.set_ylabel("measured - (1.2 + 0.03 D) ms, us")
     diff.grid(True, alpha=0.3)
     fig.tight_layout()
-    try:
-        atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=110,
-                                                 metadata={"Software": None}), binary=True)
-    finally:
-        plt.close(fig)
+    save_figure(fig, path)
 
 
 def _jsonable(value):

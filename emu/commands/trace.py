@@ -10,11 +10,10 @@ debugging view of the same deterministic run that ``mm5 run`` performs.
 from __future__ import annotations
 
 import argparse
-import os
 import sys
-import tempfile
 
 from emu.commands import run as run_command
+from emu.files import atomic_write
 
 NAME = "trace"
 HELP = """Trace a program instruction by instruction: T-state, address, bytes, mnemonic, registers, port I/O:
@@ -137,20 +136,13 @@ def run(args) -> int:
         for line in lines:
             sys.stdout.write(line + "\n")
         return 0
-    folder = os.path.dirname(os.path.abspath(args.output))
-    try:
-        fd, temp = tempfile.mkstemp(prefix=".trace-", dir=folder)
-    except OSError as exc:
-        raise UserError(f"--output {args.output}: cannot write there: {exc.strerror}") from None
-    try:
-        with os.fdopen(fd, "w") as handle:
-            count = 0
-            for line in lines:
-                handle.write(line + "\n")
-                count += 1
-        os.replace(temp, args.output)
-    except BaseException:
-        os.unlink(temp)
-        raise
-    print(f"{count - 1} trace lines written to {args.output}")
+    written = []
+
+    def fill(handle):
+        for line in lines:
+            handle.write(line + "\n")
+            written.append(1)
+
+    atomic_write(args.output, fill)
+    print(f"{len(written) - 1} trace lines written to {args.output}")
     return 0
