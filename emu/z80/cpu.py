@@ -1112,9 +1112,9 @@ _build: Callable = _namespace["build"]
 _BYTE_FIELDS = ("a", "b", "c", "d", "e", "f", "h", "l", "i", "r", "q")
 _WORD_FIELDS = ("pc", "sp", "wz", "ix", "iy", "af_", "bc_", "de_", "hl_")
 _BIT_FIELDS = ("ei", "p", "iff1", "iff2")
-STATE_FIELDS = _WORD_FIELDS[:2] + _BYTE_FIELDS[:8] + ("i", "r", "ei", "wz", "ix", "iy", "af_", "bc_",
-                                                       "de_", "hl_", "im", "p", "q", "iff1", "iff2",
-                                                       "halted", "tstates")
+# get_state()'s keys: the SingleStepTests fields, then 'halted' and 'tstates'.
+STATE_FIELDS = ("pc", "sp", "a", "b", "c", "d", "e", "f", "h", "l", "i", "r", "ei", "wz", "ix", "iy",
+                "af_", "bc_", "de_", "hl_", "im", "p", "q", "iff1", "iff2", "halted", "tstates")
 
 
 def _checked(name: str, value, low: int, high: int) -> int:
@@ -1180,8 +1180,11 @@ class Z80:
     def set_state(self, state: dict) -> None:
         """Set any subset of the get_state() fields (a missing one keeps its
         value).  A 'ram' entry (SingleStepTests format) is ignored: memory
-        lives in the bus.  Raises ValueError naming an unknown or
-        out-of-range field."""
+        lives in the bus.  'q' non-zero means "the last instruction wrote
+        F" (Q then reads as F, which is all the conformance data uses); 'p'
+        and 'ei' mean the last instruction was LD A,I/R or EI.  Raises
+        ValueError naming an unknown or out-of-range field, before changing
+        anything."""
         merged = self._get_state()
         for name, value in state.items():
             if name == "ram":
