@@ -953,19 +953,19 @@ _CORE_TAIL = '''
         halts_at_entry = halt_count
         while True:
             # ---- instruction boundary
+            if halted and halt_count != halts_at_entry:
+                return "halt"
+            if t >= until:
+                return "until"
             if prefix_at != r and (nmi_pending or (int_line and iff1 and ei_at != r)):
                 t += accept_interrupt()
+                continue
             if halted:
-                if halt_count != halts_at_entry:
-                    return "halt"
-                if t < until:
-                    # HALT repeats NOP M1 cycles (4 T, R counts them) and
-                    # nothing can change until the caller raises a line.
-                    cycles = (until - t + 3) >> 2
-                    t += cycles << 2
-                    r += cycles
-                return "until"
-            if t >= until:
+                # HALT repeats NOP M1 cycles (4 T, R counts them) and nothing
+                # can change until the caller raises a line.
+                cycles = (until - t + 3) >> 2
+                t += cycles << 2
+                r += cycles
                 return "until"
             # one instruction only while an interrupt waits (EI delay, prefix)
             stop = t + 1 if (nmi_pending or (int_line and iff1)) else until

@@ -277,3 +277,12 @@ def test_run_does_not_interrupt_a_prefix_chain():
     assert cpu.run(10_000) == "halt"
     assert stacked_word(cpu, bus) == ORG + 9, "interrupt only after LD IY,nn"
     assert cpu.get_state()["iy"] == 0x5678
+
+
+def test_run_past_its_deadline_does_nothing_even_with_an_interrupt_pending():
+    cpu, _bus = make_cpu(bytes([NOP] * 4), im=1, iff1=1, iff2=1, tstates=500)
+    cpu.int_line = True
+    assert cpu.run(400) == "until"
+    assert cpu.tstates == 500 and cpu.get_state()["pc"] == ORG
+    assert cpu.run(501) == "until"
+    assert cpu.get_state()["pc"] == 0x38 and cpu.tstates == 513
