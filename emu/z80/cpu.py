@@ -181,17 +181,37 @@ class _R8:
 
 
 class _R16:
-    """A 16-bit register pair: read expression, assignment from a NAME."""
+    """A 16-bit register: read expression, assignment from a NAME, and for a
+    pair of 8-bit registers (BC, DE, HL, AF) the names of its two halves."""
 
-    def __init__(self, name: str, get: str, put: str) -> None:
+    def __init__(self, name: str, get: str, put: str, hi: str | None = None, lo: str | None = None) -> None:
         self.name, self.get, self._put = name, get, put
+        self.hi, self.lo = hi, lo
 
     def put(self, value_name: str) -> str:
         return self._put.format(v=value_name)
 
 
 def _pair(hi: str, lo: str) -> _R16:
-    return _R16((hi + lo).upper(), f"({hi} << 8 | {lo})", f"{hi} = {{v}} >> 8; {lo} = {{v}} & 0xFF")
+    return _R16((hi + lo).upper(), f"({hi} << 8 | {lo})", f"{hi} = {{v}} >> 8; {lo} = {{v}} & 0xFF", hi, lo)
+
+
+def _store_word(reg: _R16) -> str:
+    """Store reg at ea (low byte first), WZ = ea+1: LD (nn),rr."""
+    if reg.hi:
+        low, high = reg.lo, reg.hi
+        prologue = ""
+    else:
+        low, high = "v & 0xFF", "v >> 8"
+        prologue = f"v = {reg.get}\n"
+    return f"{prologue}WRITE(ea, {low})\nwz = (ea + 1) & 0xFFFF\nWRITE(wz, {high})"
+
+
+def _load_word(reg: _R16) -> str:
+    """Load reg from ea, WZ = ea+1: LD rr,(nn)."""
+    if reg.hi:
+        return f"{reg.lo} = READ(ea)\nwz = (ea + 1) & 0xFFFF\n{reg.hi} = READ(wz)"
+    return f"v = READ(ea)\nwz = (ea + 1) & 0xFFFF\nv |= READ(wz) << 8\n{reg.put('v')}"
 
 
 _A = _R8("A", "a", "a = {}")
@@ -326,25 +346,26 @@ def _gen_loads16(src: _Source, ctx: _Ctx) -> None:
     for pp, pair in enumerate(ctx.rp):
         if ctx.xy and pair is not ctx.hl:
             continue
+        if pair.hi:
+            load = f"{pair.lo} = ARG({p + 1})\n{pair.hi} = ARG({p + 2})"
+        else:
+            load = f"v = ARG16({p + 1})\n{pair.put('v')}"
         src.handler(ctx.table, 0x01 | pp << 4, ctx.prefix + f"LD {pair.name},nn",
-                    f"v = ARG16({p + 1})\n{pair.put('v')}\nNEXT({p + 3})\nreturn {pt + 10}")
+                    f"{load}\nNEXT({p + 3})\nreturn {pt + 10}")
     hl = ctx.hl
     src.handler(ctx.table, 0x22, ctx.prefix + f"LD (nn),{hl.name}",
-                f"ea = ARG16({p + 1})\nv = {hl.get}\nWRITE(ea, v & 0xFF)\nwz = (ea + 1) & 0xFFFF\n"
-                f"WRITE(wz, v >> 8)\nNEXT({p + 3})\nreturn {pt + 16}")
+                f"ea = ARG16({p + 1})\n{_store_word(hl)}\nNEXT({p + 3})\nreturn {pt + 16}")
     src.handler(ctx.table, 0x2A, ctx.prefix + f"LD {hl.name},(nn)",
-                f"ea = ARG16({p + 1})\nv = READ(ea)\nwz = (ea + 1) & 0xFFFF\nv |= READ(wz) << 8\n"
-                f"{hl.put('v')}\nNEXT({p + 3})\nreturn {pt + 16}")
+                f"ea = ARG16({p + 1})\n{_load_word(hl)}\nNEXT({p + 3})\nreturn {pt + 16}")
     src.handler(ctx.table, 0xF9, ctx.prefix + f"LD SP,{hl.name}",
                 f"sp = {hl.get}\nNEXT({p + 1})\nreturn {pt + 6}")
     for qq, pair in enumerate(ctx.rp2):
         if ctx.xy and pair is not ctx.hl:
             continue
-        if pair is ctx.hl and ctx.xy:
-            push, pop = f"PUSH({pair.get})", f"POP(v)\n{pair.put('v')}"
+        if pair.hi:
+            push, pop = f"PUSH2({pair.hi}, {pair.lo})", f"POP2({pair.hi}, {pair.lo})"
         else:
-            high, low = pair.get[1], pair.get[-2]
-            push, pop = f"PUSH2({high}, {low})", f"POP2({high}, {low})"
+            push, pop = f"PUSH({pair.get})", f"POP(v)\n{pair.put('v')}"
         src.handler(ctx.table, 0xC5 | qq << 4, ctx.prefix + f"PUSH {pair.name}",
                     f"{push}\nNEXT({p + 1})\nreturn {pt + 11}")
         src.handler(ctx.table, 0xC1 | qq << 4, ctx.prefix + f"POP {pair.name}",
@@ -441,8 +462,8 @@ def _gen_incdec(src: _Source, ctx: _Ctx) -> None:
     for pp, pair in enumerate(ctx.rp):
         if ctx.xy and pair is not ctx.hl:
             continue
-        if pair in (_BC, _DE, _HL):
-            hi, lo = pair.get[1], pair.get[-2]
+        if pair.hi:
+            hi, lo = pair.hi, pair.lo
             inc = f"if {lo} != 0xFF: {lo} += 1\nelse:\n    {lo} = 0\n    {hi} = ({hi} + 1) & 0xFF"
             dec = f"if {lo}: {lo} -= 1\nelse:\n    {lo} = 0xFF\n    {hi} = ({hi} - 1) & 0xFF"
         else:
@@ -460,10 +481,11 @@ def _gen_add16(src: _Source, ctx: _Ctx) -> None:
     # H = carry out of bit 11; 5,3 from the high byte of the result (Undocumented Z80 Documented, "Undocumented flags")
     p, pt = ctx.plen, ctx.pt
     hl = ctx.hl
+    store = f"{hl.hi} = (v >> 8) & 0xFF\n{hl.lo} = v & 0xFF" if hl.hi else f"{hl.get} = v & 0xFFFF"
     for pp, pair in enumerate(ctx.rp):
         body = (f"x = {hl.get}\ny = {pair.get}\nv = x + y\nwz = (x + 1) & 0xFFFF\n"
                 f"f = (f & 0xC4) | ((v >> 8) & 0x28) | (((x ^ y ^ v) >> 8) & 0x10) | (v >> 16)\n"
-                f"v &= 0xFFFF\n{hl.put('v')}\nFLAGS_WRITTEN\nNEXT({p + 1})\nreturn {pt + 11}")
+                f"{store}\nFLAGS_WRITTEN\nNEXT({p + 1})\nreturn {pt + 11}")
         src.handler(ctx.table, 0x09 | pp << 4, ctx.prefix + f"ADD {hl.name},{pair.name}", body)
 
 
@@ -735,11 +757,9 @@ def _gen_ed(src: _Source) -> None:
                     f"| (((~(x ^ y) & (x ^ res)) >> 13) & 0x04) | (v >> 16)\n"
                     f"h = res >> 8\nl = res & 0xFF\nFLAGS_WRITTEN\nNEXT(2)\nreturn 15")
         src.handler("ed", 0x43 | pp << 4, f"LD (nn),{pair.name}",
-                    f"ea = ARG16(2)\nv = {pair.get}\nWRITE(ea, v & 0xFF)\nwz = (ea + 1) & 0xFFFF\n"
-                    f"WRITE(wz, v >> 8)\nNEXT(4)\nreturn 20")
+                    f"ea = ARG16(2)\n{_store_word(pair)}\nNEXT(4)\nreturn 20")
         src.handler("ed", 0x4B | pp << 4, f"LD {pair.name},(nn)",
-                    f"ea = ARG16(2)\nv = READ(ea)\nwz = (ea + 1) & 0xFFFF\nv |= READ(wz) << 8\n"
-                    f"{pair.put('v')}\nNEXT(4)\nreturn 20")
+                    f"ea = ARG16(2)\n{_load_word(pair)}\nNEXT(4)\nreturn 20")
     for yyy in range(8):
         src.handler("ed", 0x44 | yyy << 3, "NEG" if yyy == 0 else "NEG (mirror)",
                     "f = SUB_FLAGS[a]\na = (-a) & 0xFF\nFLAGS_WRITTEN\nNEXT(2)\nreturn 8")
