@@ -23,6 +23,13 @@ and each handler returns its own T-state count (the literal next to its code).
 One table (a list of 256 closures) per prefix: unprefixed, CB, ED, DD, FD,
 DDCB, FDCB.  The DD/FD tables are generated from the same templates as the
 unprefixed one with HL replaced by IX/IY (H/L by IXH/IXL; (HL) by (IX+d)).
+``python -m emu.z80.cpu`` prints the generated source, each table entry
+commented with its opcode and mnemonic (also in ``MNEMONICS``).
+
+Interrupts are looked at only between instructions.  Whatever may make one
+acceptable (EI, RETN/RETI, HALT, raising ``int_line``, ``nmi()``) sets the
+single cell ``stop`` to -1, which ends the loop above at the next boundary;
+run() then decides (accept, honour the EI delay, or carry on).
 
 Hidden state modelled (and checked by SingleStepTests, the per-opcode JSON in
 ../shared/conformance/singlestep): WZ (MEMPTR); Q, the latch of "flags were
