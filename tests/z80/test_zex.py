@@ -16,15 +16,20 @@ import pytest
 from emu.cpm import CpmHarness
 
 # ZEX tests in the default run, by the name the program prints (zexdoc.z80
-# test table).  Small case counts, spread over the groups: 8/16-bit loads
-# and stores incl. IX/IY and undocumented IXH/IXL, inc/dec, block
-# transfer and compare, bit/set/res/shift on (IX+d), rotates.
+# test table).  Each costs at most about 1.2e8 T-states (a few seconds),
+# spread over the groups: 8/16-bit loads and stores incl. IX/IY and the
+# undocumented IXH/IXL, 8/16-bit inc/dec, block transfers, bit/set/res/shift
+# on (IX+d), the accumulator rotates.  The expensive groups (8-bit ALU, DAA,
+# ADC/SBC HL, NEG, CPI/CPD: 2.5e8..2e10 T-states each) run in the slow full
+# runs; the SingleStepTests files cover every one of those opcodes anyway.
 ZEXDOC_SELECTION = [
     "ld <bc,de,hl,sp>,nnnn",
     "ld (nnnn),<ix,iy>",
     "ld a,(<ix,iy>+1)",
     "ld (<ix,iy>+1),<h,l>",
     "ld <ixh,ixl,iyh,iyl>,nn",
+    "ld <bcdehla>,<bcdehla>",
+    "<inc,dec> a",
     "<inc,dec> bc",
     "<inc,dec> ixh",
     "ldi<r> (1)",
@@ -32,17 +37,20 @@ ZEXDOC_SELECTION = [
     "shf/rot (<ix,iy>+1)",
     "<set,res> n,(<ix,iy>+1)",
     "bit n,(<ix,iy>+1)",
+    "<rlca,rrca,rla,rra>",
 ]
 # ZEXALL checks undocumented flag bits 3 and 5 too: BIT n,(IX+d) takes them
-# from the address (MEMPTR), LDI from A + the byte moved.
+# from the address (MEMPTR), LDI from A + the byte moved, INC/DEC from the
+# result.
 ZEXALL_SELECTION = [
     "bit n,(<ix,iy>+1)",
     "ldi<r> (1)",
+    "<inc,dec> a",
 ]
 
 # ZEXDOC runs in about 4.7e10 T-states (issue 3); budgets leave headroom.
 FULL_RUN_BUDGET = 100_000_000_000
-SELECTION_BUDGET = 2_000_000_000
+SELECTION_BUDGET = 500_000_000  # about 4x the dearest selected test
 
 
 def _lines(text: str) -> list[str]:
