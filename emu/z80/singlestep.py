@@ -23,6 +23,7 @@ can be checked: pass ``cpu_class``.
 
 from __future__ import annotations
 
+import gc
 import gzip
 import json
 import zlib
@@ -327,7 +328,17 @@ def run_file(path: str | Path, cpu_class=None) -> list[TestResult]:
     if cpu_class is None:
         cpu_class = _default_cpu_class()
     name = str(path)
-    return [run_test(test, cpu_class, name) for test in tests]
+    # A fresh CPU per test is a web of closures (reference cycles); letting
+    # the cyclic collector run every few hundred allocations while building
+    # them cost ~40% of the suite's time.  Collect once per file instead.
+    automatic_gc = gc.isenabled()
+    gc.disable()
+    try:
+        return [run_test(test, cpu_class, name) for test in tests]
+    finally:
+        if automatic_gc:
+            gc.enable()
+        gc.collect(0)
 
 
 def run_paths(paths: Iterable[str | Path], cpu_class=None) -> Iterator[TestResult]:
