@@ -120,13 +120,11 @@ def test_unsupported_bdos_function_names_it_and_the_caller():
 
 
 def test_print_string_without_terminator_is_an_error():
-    with pytest.raises(UserError, match=r"no '\$' terminator"):
-        # the $ bytes in low memory are avoided: fill all of memory first
-        harness = CpmHarness(bytes([0x11, 0x00, 0x80, 0x0E, 0x09, 0xCD, 0x05, 0x00]), io.StringIO())
-        memory = harness.bus.memory
-        for addr in range(len(memory)):
-            if memory[addr] == ord("$"):
-                memory[addr] = 0x20
+    program = bytes([0x11, 0x00, 0x80, 0x0E, 0x09, 0xCD, 0x05, 0x00])  # LD DE,8000h / LD C,9 / CALL 5
+    harness = CpmHarness(program, io.StringIO())
+    memory = harness.bus.memory
+    memory[:] = memory.replace(b"$", b" ")  # no '$' anywhere (the program has none)
+    with pytest.raises(UserError, match=r"DE=8000h: no '\$' terminator"):
         harness.run(10_000)
 
 
