@@ -68,6 +68,7 @@ from __future__ import annotations
 from typing import Protocol
 
 from emu.errors import UserError
+from emu.numbers import parse_int
 
 MOTOR_NAMES = ("base", "shoulder", "elbow", "wrist right", "wrist left", "hand")
 MOTOR_COUNT = len(MOTOR_NAMES)
@@ -169,14 +170,7 @@ def parse_card_spec(text: str, what: str = "--card") -> int:
     if spec in JUMPER_BASES:
         return JUMPER_BASES[spec]
     try:
-        if spec.startswith("0X"):
-            value = int(spec[2:], 16)
-        elif spec.startswith("$"):
-            value = int(spec[1:], 16)
-        elif spec.endswith("H"):
-            value = int(spec[:-1], 16)
-        else:
-            value = int(spec, 10)
+        value = parse_int(spec)
     except ValueError:
         raise UserError(f"{what} {text!r}: give 1 (J1 E1-E2, ports 98H-9FH), 2 (J1 E1-E3, "
                         "ports B8H-BFH) or a base port such as 0xB8 or B8H") from None

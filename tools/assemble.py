@@ -37,6 +37,7 @@ if __package__ in (None, ""):  # run as a script: python tools/assemble.py
 
 from emu.errors import UserError  # noqa: E402
 from emu.files import write_bytes  # noqa: E402
+from emu.numbers import parse_int  # noqa: E402
 from emu.z80 import isa  # noqa: E402
 from tools import objformats  # noqa: E402
 from tools.expressions import (  # noqa: E402
@@ -962,9 +963,8 @@ def output_bytes(program: Program, fmt: str, name: str) -> bytes:
 
 def parse_address_argument(name: str, text: str) -> int:
     try:
-        t = text.strip()
-        value = int(t[1:], 16) if t.startswith("$") else parse_number(t, 0)
-    except (ExprError, ValueError):
+        value = parse_int(text)
+    except ValueError:
         raise UserError(f"{name}: bad address {text!r} (e.g. 7000H, 0x7000, 28672)") from None
     _check_address(name, value)
     return value
@@ -978,9 +978,8 @@ def parse_define(text: str) -> tuple[str, int]:
     if not sep:
         return name.upper(), 1
     try:
-        v = value.strip()
-        number = int(v[1:], 16) if v.startswith("$") else parse_number(v, 0)
-    except (ExprError, ValueError):
+        number = parse_int(value)
+    except ValueError:
         raise UserError(f"-D {text}: bad value {value!r} (e.g. 098H)") from None
     return name.upper(), number
 

@@ -18,6 +18,8 @@ tightest: ``OR XOR | ^``, ``AND &``, ``SHL SHR << >>``, ``+ -``,
 
 from __future__ import annotations
 
+from emu.numbers import parse_int
+
 from dataclasses import dataclass
 
 ABSOLUTE, CODE, DATA = 0, 1, 2
@@ -67,22 +69,9 @@ class Token:
 
 
 def parse_number(text: str, col: int) -> int:
-    """One numeric literal (the token text), or ExprError."""
-    t = text.upper()
+    """One numeric literal (the token text), or ExprError (emu.numbers.parse_int)."""
     try:
-        if t.startswith("0X"):
-            return int(t[2:], 16)
-        if t.startswith("0B") and len(t) > 2 and set(t[2:]) <= set("01"):
-            return int(t[2:], 2)
-        if t.endswith("H"):
-            return int(t[:-1], 16)
-        if t.endswith("B") and set(t[:-1]) <= set("01") and len(t) > 1:
-            return int(t[:-1], 2)
-        if t.endswith(("O", "Q")):
-            return int(t[:-1], 8)
-        if t.endswith("D"):
-            return int(t[:-1], 10)
-        return int(t, 10)
+        return parse_int(text)
     except ValueError:
         raise ExprError(col, f"bad number '{text}'") from None
 

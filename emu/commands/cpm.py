@@ -5,26 +5,11 @@ from __future__ import annotations
 import argparse
 import sys
 
+from emu.numbers import tstates_arg
+
 NAME = "cpm"
 HELP = """Run a CP/M .COM program at 0100h (BDOS 2 and 9 print), stream its output, end with the T-states:
   mm5 cpm ../shared/conformance/zex/prelim.com --max-tstates 100000000"""
-
-
-def _positive(text: str) -> int:
-    """An integer T-state count; 1e9 / 2.5e10 style is accepted too."""
-    try:
-        value = int(text, 0)
-    except ValueError:
-        try:
-            as_float = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-        if not as_float.is_integer():
-            raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
-        value = int(as_float)
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"must be positive: {text!r}")
-    return value
 
 
 def _zex_item(text: str):
@@ -35,7 +20,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from emu.cpm import DEFAULT_MAX_TSTATES
 
     parser.add_argument("file", metavar="FILE.com", help="the CP/M program")
-    parser.add_argument("--max-tstates", type=_positive, default=DEFAULT_MAX_TSTATES, metavar="N",
+    parser.add_argument("--max-tstates", type=tstates_arg, default=DEFAULT_MAX_TSTATES, metavar="N",
                         help=f"T-state budget (default {DEFAULT_MAX_TSTATES:.0e}; 1e9 style accepted)")
     parser.add_argument("--zex-test", action="append", type=_zex_item, metavar="NAME|INDEX",
                         help="ZEXDOC/ZEXALL only: run just this test (its printed name or 0-based "

@@ -6,6 +6,8 @@ import argparse
 import json
 import sys
 
+from emu.numbers import address_arg as parse_address, tstates_arg as parse_budget
+
 NAME = "run"
 HELP = """Run a raw binary (or a TRS-80 /CMD file) until HALT; print the final registers and T-states:
   mm5 run prog.bin --org 4200H --machine model1 --card 1 --json"""
@@ -19,44 +21,6 @@ REGISTER_PAIRS = (("AF", "a", "f"), ("BC", "b", "c"), ("DE", "d", "e"), ("HL", "
 WORD_REGISTERS = (("IX", "ix"), ("IY", "iy"), ("SP", "sp"), ("PC", "pc"), ("WZ", "wz"))
 SHADOW_REGISTERS = (("AF'", "af_"), ("BC'", "bc_"), ("DE'", "de_"), ("HL'", "hl_"))
 FLAG_NAMES = "SZ5H3PNC"   # F bit 7 .. bit 0 (bits 5 and 3 are the undocumented copies)
-
-
-def parse_address(text: str) -> int:
-    """A 16-bit address written as ``mm5 asm`` takes them: 4200H, 0x4200 or $4200 in hex,
-    16896 in decimal (a bare number is decimal, as in the assembler)."""
-    spec = text.strip().upper()
-    try:
-        if spec.startswith("0X"):
-            value = int(spec[2:], 16)
-        elif spec.startswith("$"):
-            value = int(spec[1:], 16)
-        elif spec.endswith("H"):
-            value = int(spec[:-1], 16)
-        else:
-            value = int(spec, 10)
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"not an address: {text!r} (write 4200H, 0x4200, $4200 or decimal 16896)") from None
-    if not 0 <= value <= 0xFFFF:
-        raise argparse.ArgumentTypeError(f"address {text!r} is outside 0000H-FFFFH")
-    return value
-
-
-def parse_budget(text: str) -> int:
-    """A positive whole number of T-states; 1e9 style accepted."""
-    try:
-        value = int(text, 0)
-    except ValueError:
-        try:
-            as_float = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"not a whole number of T-states: {text!r}") from None
-        if not as_float.is_integer():
-            raise argparse.ArgumentTypeError(f"not a whole number of T-states: {text!r}") from None
-        value = int(as_float)
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"must be positive: {text!r}")
-    return value
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
