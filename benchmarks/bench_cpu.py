@@ -67,7 +67,7 @@ def test_zexdoc_first_2e8_tstates(benchmark, conformance, record_speed):
 # (c) the Table 17 driver (Section XI-C, asm/driver.asm): one call of STEP
 # moving all six joints at once, as ARMBASIC's @STEP does (Section VII-B).
 DRIVER_ORG = 0x7000
-DRIVER_PORT = 0x98            # -D PORT=098H, as the brief for the benchmark asks
+DRIVER_PORT = 0x98            # -D PORT=098H: arm 1's card (VI-B)
 DRIVER_DEL = (1000, -800, 600, 400, -200, 100)   # steps per joint; sign = direction
 DRIVER_CONT = 20              # delay count: the no-load "Time Delay" of Table 3
 DRIVER_RETURN = 0x0000        # STEP's RET lands on a HALT here

@@ -99,7 +99,7 @@ from peripherals.stepper import (HALF_STEPS_PER_STATE_CYCLE, INDETERMINATE_DISTA
                                  PHASE_SEQUENCE, STATE_INDEX, WINDINGS_FREE,  # noqa: F401 (re-exported)
                                  is_gated_mask, state_distance)
 
-try:  # the machine owner's clock (COMMON.md item 3): 10.6445 MHz crystal / 6
+try:  # the Model I's clock (emu/trs80/clock.py): 10.6445 MHz crystal / 6
     from emu.trs80.clock import CLOCK_HZ, CRYSTAL_HZ
     #: the same clock as an exact rational, for exact slip thresholds
     CLOCK_HZ_EXACT = Fraction(CRYSTAL_HZ, 6)

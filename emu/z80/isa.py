@@ -412,7 +412,7 @@ def lookup(memory, addr: int) -> Encoding | None:
 
 @dataclass(frozen=True)
 class Decoded:
-    """One decoded instruction (the contract of COMMON.md, section 6)."""
+    """One decoded instruction: what the disassembler and the tracer print."""
 
     addr: int
     length: int

@@ -11,7 +11,7 @@ from peripherals.arm import BASE, ELBOW, HAND, SHOULDER, ArmPose, MiniMoverArm
 from peripherals.stepper import (HALF_STEPS_PER_MOTOR_REVOLUTION, PHASE_SEQUENCE,
                                  is_gated_mask, state_distance)
 
-# Independent of the code: the clock of COMMON.md item 3 and Table 3's rates.
+# Independent of the code: the Model I clock (10.6445 MHz / 6) and Table 3's rates.
 CLOCK_NUM, CLOCK_DEN = 10_644_500, 6
 TABLE_3 = {"none": 525, "half": 370, "rated": 230}
 SLOW = 100_000          # T-states between writes: far slower than any Table 3 rate
