@@ -99,13 +99,10 @@ from peripherals.stepper import (HALF_STEPS_PER_STATE_CYCLE, INDETERMINATE_DISTA
                                  PHASE_SEQUENCE, STATE_INDEX, WINDINGS_FREE,  # noqa: F401 (re-exported)
                                  is_gated_mask, state_distance)
 
-try:  # the Model I's clock (emu/trs80/clock.py): 10.6445 MHz crystal / 6
-    from emu.trs80.clock import CLOCK_HZ, CRYSTAL_HZ
-    #: the same clock as an exact rational, for exact slip thresholds
-    CLOCK_HZ_EXACT = Fraction(CRYSTAL_HZ, 6)
-except ImportError:  # pragma: no cover - only if emu/trs80/clock.py is absent
-    CLOCK_HZ_EXACT = Fraction(10_644_500, 6)
-    CLOCK_HZ = float(CLOCK_HZ_EXACT)
+# The Model I's clock (emu/trs80/clock.py): 10.6445 MHz crystal / 6, also kept
+# as an exact rational so the Table 3 slip thresholds are exact.
+from emu.trs80.clock import CLOCK_HZ, CRYSTAL_HZ  # noqa: E402
+CLOCK_HZ_EXACT = Fraction(CRYSTAL_HZ, 6)
 
 BASE, SHOULDER, ELBOW, WRIST_RIGHT, WRIST_LEFT, HAND = range(6)
 MOTOR_COUNT = 6
