@@ -64,6 +64,7 @@ import numpy as np
 from emu import driver_model as dm
 from emu.errors import UserError
 from emu.trs80.clock import CLOCK_HZ
+from emu.trs80.model1 import HALT_OPCODE, HALT_TSTATES
 
 MOTORS = 6
 JOINT_NAMES = ("J1", "J2", "J3", "J4", "J5", "J6")
@@ -75,11 +76,8 @@ ARM_PORTS = dict(dm.CARD_PORTS)
 PORT_AS_LISTED = dm.PORT_AS_LISTED
 
 CALL_OPCODE = 0xCD
-HALT_OPCODE = 0x76
 #: CALL nn: 17 T (Zilog UM0080; SingleStepTests cd.json: len(cycles) = 17).
 CALL_TSTATES = 17
-#: HALT: 4 T (SingleStepTests 76.json).
-HALT_TSTATES = 4
 STUB_LENGTH = 4            # CALL STEP (3 bytes) + HALT (1 byte)
 #: Table 17 l.40: "STACK IS THREE DEEP (INCLUDING RETURN ADDRESS ...)".
 STACK_BYTES = 6
