@@ -142,21 +142,28 @@ def test_malformed_symbol_file_names_file_and_line(built, tmp_path, capsys):
 def test_ctrl_c_prints_the_registers_and_exits_130(tmp_path, command):
     loop = tmp_path / "loop.bin"
     loop.write_bytes(bytes([0x18, 0xFE]))       # JR $
-    # Import everything first and say so: a Ctrl-C during the imports is another
-    # matter (the CLI's KeyboardInterrupt line); this one lands in the run.
-    starter = ("import sys, emu.cli, emu.commands.run, emu.commands.trace, emu.debugger, "
-               "emu.machine, emu.z80.cpu, emu.z80.blocks, emu.z80.disasm, emu.trs80.cmdfile; "
-               "sys.stderr.write('ready\\n'); sys.stderr.flush(); "
-               "sys.exit(emu.cli.main(sys.argv[1:]))")
+    # A Ctrl-C during the imports or the set-up is another matter (the CLI's
+    # KeyboardInterrupt line); this one lands in the run.  The starter says
+    # 'running' once the command's SIGINT handler is in place (interrupt_on_sigint
+    # entered, the run next), so the signal is sent then, not after a guessed
+    # sleep that a loaded machine (or a parallel test run) can outlast.
+    starter = ("import sys, emu.cli, emu.debugger\n"
+               "enter = emu.debugger.interrupt_on_sigint.__enter__\n"
+               "def enter_and_say(self):\n"
+               "    inside = enter(self)\n"
+               "    sys.stderr.write('running\\n'); sys.stderr.flush()\n"
+               "    return inside\n"
+               "emu.debugger.interrupt_on_sigint.__enter__ = enter_and_say\n"
+               "sys.exit(emu.cli.main(sys.argv[1:]))\n")
     argv = [sys.executable, "-c", starter, command, str(loop), "--org", "4200H",
             "--max-tstates", "1e12"]
     if command == "trace":
         argv += ["--max-instructions", "1e12", "-o", str(tmp_path / "t.txt")]
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             cwd=os.getcwd())
-    assert proc.stderr.readline() == "ready\n"
-    time.sleep(1.5)                                # into the run
-    proc.send_signal(signal.SIGINT)
+    assert proc.stderr.readline() == "running\n"
+    time.sleep(0.2)                                # into the loop, most often: either way
+    proc.send_signal(signal.SIGINT)                # the run ends at its next boundary
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert "interrupted at PC=4200H" in err and "Traceback" not in err

@@ -120,12 +120,27 @@ def test_screen_and_a_source_file(tmp_path, capsys):
 def test_ctrl_c_stops_a_run_and_returns_to_the_prompt():
     out = io.StringIO()
     monitor = Monitor(Session.for_step(50, [30000]), stdin=io.StringIO(""), stdout=out)
-    timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
-    timer.start()
+    # Ctrl-C once the monitor's SIGINT handler is in place (the run is next or
+    # under way; a stop asked before the run ends it at its first boundary),
+    # not after a guessed delay: on a loaded machine a fixed timer could fire
+    # before the handler and interrupt the test run itself.
+    before = signal.getsignal(signal.SIGINT)
+    done = threading.Event()
+
+    def press_ctrl_c():
+        while not done.is_set():
+            if signal.getsignal(signal.SIGINT) is not before:
+                os.kill(os.getpid(), signal.SIGINT)
+                return
+            done.wait(0.01)
+
+    presser = threading.Thread(target=press_ctrl_c)
+    presser.start()
     try:
         monitor.onecmd("continue")
     finally:
-        timer.cancel()
+        done.set()
+        presser.join()
     assert out.getvalue().startswith("stopped at ")
     monitor.onecmd("clock")
     assert "T=" in out.getvalue().splitlines()[-1]
