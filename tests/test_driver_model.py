@@ -8,7 +8,6 @@ from __future__ import annotations
 import gzip
 import json
 import math
-from fractions import Fraction
 
 import pytest
 from hypothesis import given, settings, strategies as st
@@ -55,14 +54,15 @@ def test_reference_dominant_motor_steps_every_pass(steps):
 def test_reference_steps_are_evenly_spread(steps):
     # After k of M passes a motor of n steps has made k|n|/M steps, rounded:
     # within 1/2 + 1/(2M) of the straight line (counters start at M/2).
+    # Exactly, in integers (both sides times 2M):
+    # |2M made - 2k|n|| <= M + 1.
     passes = dm.dda_reference(steps)
     largest = len(passes)
     for motor, n in enumerate(steps):
         made = 0
         for k, p in enumerate(passes, start=1):
             made += abs(p[motor])
-            error = abs(Fraction(made) - Fraction(k * abs(n), largest))
-            assert error <= Fraction(1, 2) + Fraction(1, 2 * largest), (
+            assert abs(2 * largest * made - 2 * k * abs(n)) <= largest + 1, (
                 f"motor {motor}: {made} steps after {k} passes, ideal "
                 f"{k * abs(n) / largest:.3f}")
 
