@@ -678,21 +678,29 @@ def latch_schedule(steps: Sequence[int], cont: int, *,
     writes = iter(run.latch_writes)
     now = prepare_tstates(run)
     events = []
+    # The same few sums on every pass (a 32767-step call has 32767 passes):
+    # each worked out once from the instruction spec, by the functions above.
+    header = pass_header_tstates()
+    tail = delay_loop_tstates(cont) + _t("pass_tail")
+    strobe = {crossed: out_strobe_offset_in_slot(crossed) for crossed in (False, True)}
+    stepping_slot = {(last, crossed): motor_slot_tstates(True, last, crossed)
+                     for last in (False, True) for crossed in (False, True)}
+    idle_slot = {last: motor_slot_tstates(False, last) for last in (False, True)}
     for pass_index, this_pass in enumerate(run.passes):
-        now += pass_header_tstates()
+        now += header
         for motor in range(MOTORS):
             last = motor == MOTORS - 1
             if this_pass[motor]:
                 crossed = (pass_index, motor) in crossing
                 _, written_motor, _, value = next(writes)
                 assert written_motor == motor
-                events.append(LatchEvent(now + out_strobe_offset_in_slot(crossed),
+                events.append(LatchEvent(now + strobe[crossed],
                                          motor, (port + motor) & 0xFF, value,
                                          pass_index))
-                now += motor_slot_tstates(True, last, crossed)
+                now += stepping_slot[last, crossed]
             else:
-                now += motor_slot_tstates(False, last)
-        now += delay_loop_tstates(cont) + _t("pass_tail")
+                now += idle_slot[last]
+        now += tail
     now += final_test_tstates()                # the final ST5 test and RET Z
     return Schedule(events, now, run)
 
