@@ -10,7 +10,14 @@ from __future__ import annotations
 import os
 import shutil
 
+import pytest
+
 from emu.ui.session import Session
+
+# In a parallel run (pytest -n auto --dist loadgroup, the README's command) these
+# share one worker, so one Chromium starts (the session-scoped `browser`), not
+# one per worker.
+pytestmark = pytest.mark.xdist_group("chromium")
 
 OUT_LINE = "#listing .line.code:has-text('SEND IT OUT')"
 STOP = "document.getElementById('stop-text').textContent"
