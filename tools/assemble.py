@@ -36,6 +36,7 @@ order, one a line, then the count.
 from __future__ import annotations
 
 import argparse
+import functools
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -1216,14 +1217,17 @@ class Assembler:
                 return o.form == "index" and o.index == kind[1:3]
             return o.literal == kind
 
-        candidates = [e for e in isa.BY_MNEMONIC[mn] if len(e.operands) == len(operands)]
+        candidates = _encodings_taking(mn, len(operands))
         if not candidates:
             counts = sorted({len(e.operands) for e in isa.BY_MNEMONIC[mn]})
             col = fields[0].col if fields else stmt.op.col
             raise AsmError(col, f"{mn} takes {' or '.join(map(str, counts))} operand(s), "
                                 f"not {len(operands)}")
         for i in range(len(operands)):
-            remaining = [e for e in candidates if accepts(e.operands[i], i)]
+            # accepts() once per operand kind, not once per encoding (LD has
+            # over a hundred); the candidates keep their order (the first wins)
+            fits = {kind for kind in {e.operands[i] for e in candidates} if accepts(kind, i)}
+            remaining = [e for e in candidates if e.operands[i] in fits]
             if not remaining:
                 raise AsmError(fields[i].col, f"bad operand {fields[i].text!r} for {mn}")
             candidates = remaining
@@ -1364,6 +1368,14 @@ def read_source(path, max_bytes: int = MAX_SOURCE_BYTES, what: str | None = None
         return raw.decode("utf-8")
     except UnicodeDecodeError:
         return raw.decode("latin-1")
+
+
+
+@functools.cache
+def _encodings_taking(mnemonic: str, count: int) -> tuple:
+    """The encodings of ``mnemonic`` with ``count`` operands, in isa.BY_MNEMONIC's
+    order (the first that fits wins); worked out once per pair, not per line."""
+    return tuple(e for e in isa.BY_MNEMONIC[mnemonic] if len(e.operands) == count)
 
 
 def assemble_source(text: str, filename: str = "<source>", defines: dict | None = None,

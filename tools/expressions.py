@@ -111,7 +111,9 @@ def strip_comment(text: str, unterminated=None) -> str:
     A string left open runs to the end of the line; ``unterminated(i)`` is
     called first with its column when given (the assembler raises there, the
     macro reader lets the assembler report it later)."""
-    i = 0
+    # Nothing before the first ';' or quote can end the line: start there.
+    i = min((at for at in (text.find(";"), text.find("'"), text.find('"')) if at >= 0),
+            default=len(text))
     while i < len(text):
         ch = text[i]
         if ch == ";":
