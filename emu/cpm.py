@@ -272,16 +272,39 @@ def _zex_indices(entries: list[tuple[int, str]], selection: Sequence[int | str])
 
 def zex_indices(program: bytes, selection: Sequence[int | str]) -> list[int]:
     """The table indices of a ZEX test selection (indices or printed names)."""
+    return _zex_indices(_zex_table(_program_memory(program))[1], selection)
+
+
+def _program_memory(program: bytes) -> bytearray:
     memory = bytearray(0x10000)
     memory[TPA_START:TPA_START + len(program)] = program
-    return _zex_indices(_zex_table(memory)[1], selection)
+    return memory
+
+
+def zex_case_counts(program: bytes) -> list[int]:
+    """How many cases each ZEX test runs, in table order.
+
+    A test runs its instruction once for every combination of the bits set
+    in its counter vector and, for each, once with no bit and once with each
+    bit of its shifter vector (zexdoc.z80: ``cntbit``/``shfbit``): 2**counter
+    bits x (shifter bits + 1).  A case costs 16,700-31,000 T-states (its setup,
+    CRC and count; measured on one-test runs), so the count is a measure of a
+    test's length: what the parallel runner's schedule needs.  (The comments in
+    zexdoc.z80 give other figures, e.g. "38 cycles" for a 70-bit shifter.)"""
+    memory = _program_memory(program)
+    counts = []
+    for pointer, _name in _zex_table(memory)[1]:
+        counter = memory[pointer + 21:pointer + 41]     # after the flag mask and the base case
+        shifter = memory[pointer + 41:pointer + 61]
+        counter_bits = sum(bin(byte).count("1") for byte in counter)
+        shifter_bits = sum(bin(byte).count("1") for byte in shifter)
+        counts.append((1 << counter_bits) * (shifter_bits + 1))
+    return counts
 
 
 def zex_tests(program: bytes) -> list[str]:
     """The names of the tests in a ZEXDOC/ZEXALL program, in table order."""
-    memory = bytearray(0x10000)
-    memory[TPA_START:TPA_START + len(program)] = program
-    return [name for _pointer, name in _zex_table(memory)[1]]
+    return [name for _pointer, name in _zex_table(_program_memory(program))[1]]
 
 
 def run_com(program: bytes, out: TextIO | None = None, max_tstates: int = DEFAULT_MAX_TSTATES,
@@ -343,6 +366,16 @@ def _run_zex_test_job(job) -> ZexTestResult:
     return run_zex_test(*job)
 
 
+def zex_schedule(program: bytes, indices: Sequence[int]) -> list[int]:
+    """The order the parallel runner starts ``indices`` in, as positions in
+    it: longest first (by :func:`zex_case_counts`, ties in the order given),
+    so the last test to finish is a short one.  ZEXDOC's "aluop
+    a,<b,c,d,e,h,l,(hl),a>" alone is 41% of the cases; started in table
+    order, one worker would run it while the other idled at the end."""
+    cases = zex_case_counts(program)
+    return sorted(range(len(indices)), key=lambda slot: -cases[indices[slot]])
+
+
 def run_zex_tests_in_parallel(program: bytes, indices: Sequence[int] | None = None, *,
                               jobs: int = 2, engine: str | None = None,
                               max_tstates: int = DEFAULT_MAX_TSTATES, on_result=None
@@ -351,7 +384,8 @@ def run_zex_tests_in_parallel(program: bytes, indices: Sequence[int] | None = No
     at a time in worker processes; the results in table order.
 
     ``on_result(result)`` is called in table order as soon as a test and all
-    before it are done (so output streams in the program's order).  Each test
+    before it are done (so output streams in the program's order; they are
+    started longest first, :func:`zex_schedule`).  Each test
     has ``max_tstates`` of its own.  The emulation is the same as a whole run's
     (one test per fresh harness, see :func:`run_zex_test`); only the host runs
     several at once."""
@@ -369,8 +403,9 @@ def run_zex_tests_in_parallel(program: bytes, indices: Sequence[int] | None = No
     done: dict[int, ZexTestResult] = {}
     ordered: list[ZexTestResult] = []
     with ProcessPoolExecutor(max_workers=min(jobs, len(indices))) as pool:
-        futures = [pool.submit(_run_zex_test_job, (program, index, engine, max_tstates))
-                   for index in indices]
+        submitted = {slot: pool.submit(_run_zex_test_job, (program, indices[slot], engine, max_tstates))
+                     for slot in zex_schedule(program, indices)}
+        futures = [submitted[slot] for slot in range(len(indices))]
         try:
             for slot, future in enumerate(futures):
                 done[slot] = future.result()

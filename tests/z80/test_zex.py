@@ -15,7 +15,7 @@ import pytest
 
 from functools import partial
 
-from emu.cpm import CpmHarness
+from emu.cpm import CpmHarness, zex_tests
 from emu.z80.cpu import ENGINES, Z80
 
 # ZEX tests in the default run, by the name the program prints (zexdoc.z80
@@ -171,3 +171,35 @@ def test_zex_full_in_parallel_on_the_default_engine(conformance, program, record
     record_property("tstates", sum(r.tstates for r in results))
     assert [r.name for r in results] == zex_tests(data)
     assert [r.line for r in results if not r.ok] == []
+
+
+def test_case_counts_follow_the_test_vectors(conformance):
+    """zexdoc.z80, aluop a,<b,c,d,e,h,l,(hl),a>: counter ``tstr 03fh,0,0,0,0,0,0,0,-1,0``
+    (6 + 8 bits: 16,384 combinations), shifter ``tstr 0,0ffh,0,0,0,-1,-1,0d7h,0,0``
+    (8 + 16 + 16 + 6 = 46 bits: 47 cases each, none and each bit): the largest test.
+    Two one-test runs of 17 and 68 cases cost the same T-states per case within 2%."""
+    from emu.cpm import run_zex_test, zex_case_counts, zex_indices
+
+    program = (conformance / "zex" / "zexdoc.com").read_bytes()
+    counts = zex_case_counts(program)
+    names = zex_tests(program)
+    assert len(counts) == len(names) == 67
+    assert counts[names.index("aluop a,<b,c,d,e,h,l,(hl),a>")] == 16_384 * 47 == max(counts)
+    small, larger = zex_indices(program, ["ld hl,(nnnn)", "ld <bc,de,hl,sp>,nnnn"])
+    assert (counts[small], counts[larger]) == (17, 68)
+    per_case = [run_zex_test(program, index).tstates / counts[index] for index in (small, larger)]
+    assert abs(per_case[1] / per_case[0] - 1) < 0.02
+
+
+def test_parallel_runner_starts_the_longest_tests_first(conformance):
+    from emu.cpm import zex_case_counts, zex_schedule
+
+    program = (conformance / "zex" / "zexdoc.com").read_bytes()
+    counts = zex_case_counts(program)
+    indices = list(range(len(counts)))
+    order = zex_schedule(program, indices)
+    assert sorted(order) == indices
+    assert [counts[i] for i in order] == sorted(counts, reverse=True)
+    assert zex_tests(program)[order[0]] == "aluop a,<b,c,d,e,h,l,(hl),a>"
+    # positions in the selection given, ties kept in its order
+    assert zex_schedule(program, [33, 5, 37]) == [1, 0, 2]
