@@ -168,6 +168,7 @@ _DISPATCH = re.compile(r"(?P<pre>(?:.*\n)?)return (?P<table>\w+)_ops\[ARG\((?P<n
 _PASSTHROUGH = re.compile(r"NEXT\(1\)\nt \+= 4\nn = base_(?P<op>[0-9A-F]{2})\(\)\nt -= 4\nreturn n \+ 4")
 _RETURN = re.compile(r"^(\s*)return (\d+)$", re.M)
 _PC_ASSIGN = re.compile(r"(?<![\w.])pc\s*=(?!=)")
+_WZ_ASSIGN = re.compile(r"(?<![\w.])wz\s*(?:[-+&|^]|<<|>>)?=(?!=)")
 _PC_READ = re.compile(r"(?<![\w.])pc\b(?!\s*=(?!=))")
 _T_NAME = re.compile(r"(?<![\w.])t\b")
 _R_NAME = re.compile(r"(?<![\w.])r\b")
@@ -668,10 +669,16 @@ def block_source(start: int, instrs: list[Instruction], loop_allowed: bool) -> s
         out.append(f"{ind}r += {n}")
         if prefixes:
             out.append(f"{ind}r_extra += {prefixes}")
-        if pre_total:
+        # The block's T-states before its last instruction go into each of
+        # that instruction's returns when it does not read t (a jump, a
+        # branch, a return: no port), so every exit adds t once.
+        final_text = "\n".join(text for text, _toff in last.frags)
+        folded = pre_total if not _T_NAME.search(final_text) else 0
+        if pre_total and not folded:
             out.append(f"{ind}t += {pre_total}")
         if _needs_pc_preamble(last.frags[-1][0]):
             out.append(f"{ind}pc = {last.term_base}")
+        wz_literal = None       # WZ's value where the instruction set it to a literal at its top level
         for text, toff in last.frags:
             for line in _shift(text, toff, 0).split("\n"):
                 if line.startswith(_NEXT_LINE):
@@ -684,15 +691,34 @@ def block_source(start: int, instrs: list[Instruction], loop_allowed: bool) -> s
                         out.append(f"{ind}{m2[1]}pc = {m2[2]}")
                     else:
                         out.append(ind + line.replace(_NEXT_LINE, "pc = "))
+                    literal = re.fullmatch(r"wz = (\d+)", line)
+                    if literal:
+                        wz_literal = int(literal[1])
+                    elif _WZ_ASSIGN.search(line):
+                        wz_literal = None
                     continue
                 here = ind + m[1]
-                # PC just set to a literal at this level: the loop test is static
+                # PC just set to a literal (or to WZ holding one) at this level:
+                # the loop test is static
                 target = re.fullmatch(re.escape(here) + r"pc = (?:wz = )?(\d+)", out[-1])
-                out.append(f"{here}t += {m[2]}")
-                if loop and (target is None or int(target[1]) == start):
-                    test = "" if target is not None else f"pc == {start} and "
-                    out.append(f"{here}if {test}t + {pre_total} < stop:")
+                to = int(target[1]) if target else None
+                if to is None and out[-1] == f"{here}pc = wz" and wz_literal is not None:
+                    to = wz_literal
+                out_t = int(m[2]) + folded
+                if loop and to == start:
+                    # back to the top: PC is set only when the loop ends (no
+                    # block code reads the PC cell; every exit sets it)
+                    out[-1] = out[-1].replace("pc = ", "", 1) if target and "wz = " in out[-1] else None
+                    out.append(f"{here}t += {out_t}")
+                    out.append(f"{here}if t + {pre_total} < stop:")
                     out.append(f"{here}    continue")
+                    out.append(f"{here}pc = {start}")
+                elif loop and to is None:
+                    out.append(f"{here}t += {out_t}")
+                    out.append(f"{here}if pc == {start} and t + {pre_total} < stop:")
+                    out.append(f"{here}    continue")
+                else:
+                    out.append(f"{here}t += {out_t}")
                 out.append(f"{here}return")
     return "\n".join(line for line in out if line is not None)
 
