@@ -145,9 +145,10 @@ def expand_checked(body: str, read_hooks: bool = True) -> str:
         m = _PUSH2.fullmatch(stripped)
         if m:
             high, low = m.groups()
-            # direct[10000H] is 0: SP = FFFFH (a wrap) takes the slow path
+            # direct2[x] is direct[x] and direct[x + 1]; direct2[FFFFH] is 0,
+            # so SP = FFFFH (a wrap) takes the slow path
             out += [f"{indent}sp = (sp - 2) & 0xFFFF",
-                    f"{indent}if direct[sp] and direct[sp + 1]:",
+                    f"{indent}if direct2[sp]:",
                     f"{indent}    memory[sp + 1] = {high}",
                     f"{indent}    memory[sp] = {low}",
                     f"{indent}else:",
@@ -592,7 +593,7 @@ def _slow_write_tail(out: list, begin: int, ind: str, text: str) -> str:
         # the else of the direct store's if, and no slow write before it
         head = next((j for j in range(i - 1, begin - 1, -1)
                      if len(out[j]) - len(out[j].lstrip()) == top), None)
-        if (head is None or not out[head][top:].startswith("if direct[")
+        if (head is None or not out[head][top:].startswith(("if direct[", "if direct2["))
                 or any("write_slow(" in out[j] for j in range(begin, head))):
             return ind
         rest = line[top + len("else:"):].strip()
@@ -726,7 +727,7 @@ def block_source(start: int, instrs: list[Instruction], loop_allowed: bool) -> s
 # Every closure cell of the core a block may use.
 _BLOCK_CELLS = frozenset(_cpu._CELLS) | {
     "memory", "bus_read", "bus_write", "io_read", "io_write", "code_map", "invalidate", "run_singles",
-    "direct", "write_slow",
+    "direct", "direct2", "write_slow",
 }
 _NAME = re.compile(r"\b[A-Za-z_]\w*\b")
 
@@ -793,9 +794,11 @@ class BlockCache:
     invalidation.  ``blocks[addr]`` / ``singles[addr]`` hold the function to
     call with PC = addr (a compile-on-miss function until compiled)."""
 
-    def __init__(self, code_map: bytearray, blocks: list, singles: dict, direct: bytearray) -> None:
+    def __init__(self, code_map: bytearray, blocks: list, singles: dict, direct: bytearray,
+                 direct2: bytearray) -> None:
         self.code_map = code_map
         self.direct = direct                 # 1: a CPU write stores into memory directly
+        self.direct2 = direct2               # direct2[x]: direct[x] and direct[x + 1] (a PUSH)
         self.window = (0, 0)                 # the bus's write_floor, write_ceiling in direct
         self.blocks = blocks
         self.singles = singles
@@ -856,10 +859,10 @@ class BlockCache:
             if code_map[x] and shadow[x] != memory[x]:
                 self.invalidate(x)
         self.live[(kind, start)] = span
-        direct = self.direct
+        direct, direct2 = self.direct, self.direct2
         for x in span:
             code_map[x] = 1
-            direct[x] = 0
+            direct[x] = direct2[x] = direct2[x - 1] = 0     # direct2[-1] is direct2[FFFFH]: 0 anyway
             shadow[x] = memory[x]
             owners.setdefault(x, set()).add((kind, start))
         (self.blocks if kind == 0 else self.singles)[start] = fn
@@ -878,6 +881,7 @@ class BlockCache:
         floor, ceiling = self.window
         direct = self.direct
         direct[addr] = floor <= addr < ceiling
+        self._pairs(addr)
         for key in keys:
             span = self.live.pop(key, None)
             if span is None:
@@ -895,6 +899,15 @@ class BlockCache:
                         del self.owners[x]
                         self.code_map[x] = 0
                         direct[x] = floor <= x < ceiling
+                        self._pairs(x)
+
+    def _pairs(self, x: int) -> None:
+        """direct2 at x - 1 and x after direct[x] changed."""
+        direct, direct2 = self.direct, self.direct2
+        if x:
+            direct2[x - 1] = direct[x - 1] & direct[x]
+        if x < 0xFFFF:
+            direct2[x] = direct[x] & direct[x + 1]
 
     def flush(self) -> None:
         """Forget every compiled block (the cap was reached, or memory was replaced)."""
@@ -922,6 +935,7 @@ class BlockCache:
             direct[lo:hi] = b"\x01" * (hi - lo)
         for x in self.owners:
             direct[x] = 0
+        self.direct2[:] = bytes(map(int.__and__, direct[:0xFFFF], direct[1:0x10000])) + b"\x00"
 
     def check_bus(self) -> None:
         """At run() / step(): blocks compiled for a bus without read hooks
@@ -985,6 +999,7 @@ class BlockCache:
 _BLOCK_CORE = '''
     code_map = bytearray(0x10000)
     direct = bytearray(0x10001)            # BlockCache keeps it: the window less code bytes
+    direct2 = bytearray(0x10000)           # and this: direct[x] and direct[x + 1]
 
     def write_slow(addr, value):
         """A write not stored directly: outside the bus's window, or into code."""
@@ -1021,7 +1036,7 @@ _BLOCK_CORE = '''
     blocks = []                            # start address -> block (run() fills it with block_miss)
     singles = {}                           # start address -> single-instruction block
     single = singles.get
-    cache = BlockCache(code_map, blocks, singles, direct)
+    cache = BlockCache(code_map, blocks, singles, direct, direct2)
     cache.set_window(write_floor, write_ceiling)
 
 '''

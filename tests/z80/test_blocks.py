@@ -215,6 +215,33 @@ def test_a_push_into_the_running_block(engine):
 
 
 @pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize("sp, hl", [(0x8001, 0x3C00), (0x8002, 0x053C)],
+                         ids=["high byte into code", "low byte into code"])
+def test_a_push_with_one_byte_into_code(engine, sp, hl):
+    """A PUSH whose two bytes straddle the start of compiled code: only one of
+    them lands on a code byte (the block engine's pair map, direct2, must say
+    'not direct' for the pair), and the rewritten byte runs on the next pass."""
+    program = bytes([
+        0x00,                    # 8000 NOP          (rewritten: INC A)
+        0x05,                    # 8001 DEC B
+        0xCA, 0x0F, 0x80,        # 8002 JP Z,800FH
+        0x31, sp & 0xFF, sp >> 8,  # 8005 LD SP,sp
+        0x21, hl & 0xFF, hl >> 8,  # 8008 LD HL,hl
+        0xE5,                    # 800B PUSH HL      -> 8000 = 3C (INC A)
+        0xC3, 0x00, 0x80,        # 800C JP 8000H
+        0x76,                    # 800F HALT
+    ])
+    cpu, bus = _machine(engine, program)
+    cpu.set_state({"a": 0, "b": 2})
+    assert cpu.run(1000) == "halt"
+    assert bus.memory[0x8000] == 0x3C and cpu.get_state()["a"] == 1
+    if engine == "blocks":
+        cache = cpu._core["block_stats"].__self__
+        direct = cache.direct
+        assert cache.direct2 == bytes(direct[x] & direct[x + 1] for x in range(0x10000))
+
+
+@pytest.mark.parametrize("engine", ENGINES)
 def test_a_loop_that_rewrites_its_own_body(engine):
     # each pass increments the immediate operand of its own ADD A,n
     program = bytes([
