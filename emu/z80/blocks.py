@@ -221,10 +221,21 @@ def _operands(text: str, base: int, memory, addrs: list[int]) -> str:
 _ASSIGN_CONST = re.compile(r"^(\s*(?:(?:pc|wz) = )+)((?:0x[0-9A-Fa-f]+|\d+|[()+\-& ])+)$", re.M)
 
 
+_PUSHED_CONST = re.compile(r"^(?P<indent>\s*)pushed = (?P<value>(?:0x[0-9A-Fa-f]+|\d+|[()+\-& ])+)\n", re.M)
+
+
 def _fold(text: str) -> str:
     """A jump target computed from literals (JR, DJNZ) as one literal, so the
-    block can see whether it branches back to its own start."""
-    return _ASSIGN_CONST.sub(lambda m: m[1] + str(eval(m[2], {"__builtins__": {}})), text)
+    block can see whether it branches back to its own start; the return
+    address a CALL or RST pushes as its two byte literals."""
+    text = _ASSIGN_CONST.sub(lambda m: m[1] + str(eval(m[2], {"__builtins__": {}})), text)
+    m = _PUSHED_CONST.search(text)
+    if m:
+        value = eval(m["value"], {"__builtins__": {}})
+        rest = text[m.end():].replace("pushed >> 8", str(value >> 8)).replace("pushed & 0xFF", str(value & 0xFF))
+        if not re.search(r"\bpushed\b", rest):
+            text = text[:m.start()] + rest
+    return text
 
 
 _decoded: dict[tuple, Instruction] = {}
