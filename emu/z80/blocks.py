@@ -145,9 +145,10 @@ def expand_checked(body: str, read_hooks: bool = True) -> str:
         m = _PUSH2.fullmatch(stripped)
         if m:
             high, low = m.groups()
-            # direct[10000H] is 0: SP = FFFFH (a wrap) takes the slow path
+            # direct2[x] is direct[x] and direct[x + 1]; direct2[FFFFH] is 0,
+            # so SP = FFFFH (a wrap) takes the slow path
             out += [f"{indent}sp = (sp - 2) & 0xFFFF",
-                    f"{indent}if direct[sp] and direct[sp + 1]:",
+                    f"{indent}if direct2[sp]:",
                     f"{indent}    memory[sp + 1] = {high}",
                     f"{indent}    memory[sp] = {low}",
                     f"{indent}else:",
@@ -168,6 +169,7 @@ _DISPATCH = re.compile(r"(?P<pre>(?:.*\n)?)return (?P<table>\w+)_ops\[ARG\((?P<n
 _PASSTHROUGH = re.compile(r"NEXT\(1\)\nt \+= 4\nn = base_(?P<op>[0-9A-F]{2})\(\)\nt -= 4\nreturn n \+ 4")
 _RETURN = re.compile(r"^(\s*)return (\d+)$", re.M)
 _PC_ASSIGN = re.compile(r"(?<![\w.])pc\s*=(?!=)")
+_WZ_ASSIGN = re.compile(r"(?<![\w.])wz\s*(?:[-+&|^]|<<|>>)?=(?!=)")
 _PC_READ = re.compile(r"(?<![\w.])pc\b(?!\s*=(?!=))")
 _T_NAME = re.compile(r"(?<![\w.])t\b")
 _R_NAME = re.compile(r"(?<![\w.])r\b")
@@ -219,10 +221,21 @@ def _operands(text: str, base: int, memory, addrs: list[int]) -> str:
 _ASSIGN_CONST = re.compile(r"^(\s*(?:(?:pc|wz) = )+)((?:0x[0-9A-Fa-f]+|\d+|[()+\-& ])+)$", re.M)
 
 
+_PUSHED_CONST = re.compile(r"^(?P<indent>\s*)pushed = (?P<value>(?:0x[0-9A-Fa-f]+|\d+|[()+\-& ])+)\n", re.M)
+
+
 def _fold(text: str) -> str:
     """A jump target computed from literals (JR, DJNZ) as one literal, so the
-    block can see whether it branches back to its own start."""
-    return _ASSIGN_CONST.sub(lambda m: m[1] + str(eval(m[2], {"__builtins__": {}})), text)
+    block can see whether it branches back to its own start; the return
+    address a CALL or RST pushes as its two byte literals."""
+    text = _ASSIGN_CONST.sub(lambda m: m[1] + str(eval(m[2], {"__builtins__": {}})), text)
+    m = _PUSHED_CONST.search(text)
+    if m:
+        value = eval(m["value"], {"__builtins__": {}})
+        rest = text[m.end():].replace("pushed >> 8", str(value >> 8)).replace("pushed & 0xFF", str(value & 0xFF))
+        if not re.search(r"\bpushed\b", rest):
+            text = text[:m.start()] + rest
+    return text
 
 
 _decoded: dict[tuple, Instruction] = {}
@@ -591,7 +604,7 @@ def _slow_write_tail(out: list, begin: int, ind: str, text: str) -> str:
         # the else of the direct store's if, and no slow write before it
         head = next((j for j in range(i - 1, begin - 1, -1)
                      if len(out[j]) - len(out[j].lstrip()) == top), None)
-        if (head is None or not out[head][top:].startswith("if direct[")
+        if (head is None or not out[head][top:].startswith(("if direct[", "if direct2["))
                 or any("write_slow(" in out[j] for j in range(begin, head))):
             return ind
         rest = line[top + len("else:"):].strip()
@@ -668,10 +681,16 @@ def block_source(start: int, instrs: list[Instruction], loop_allowed: bool) -> s
         out.append(f"{ind}r += {n}")
         if prefixes:
             out.append(f"{ind}r_extra += {prefixes}")
-        if pre_total:
+        # The block's T-states before its last instruction go into each of
+        # that instruction's returns when it does not read t (a jump, a
+        # branch, a return: no port), so every exit adds t once.
+        final_text = "\n".join(text for text, _toff in last.frags)
+        folded = pre_total if not _T_NAME.search(final_text) else 0
+        if pre_total and not folded:
             out.append(f"{ind}t += {pre_total}")
         if _needs_pc_preamble(last.frags[-1][0]):
             out.append(f"{ind}pc = {last.term_base}")
+        wz_literal = None       # WZ's value where the instruction set it to a literal at its top level
         for text, toff in last.frags:
             for line in _shift(text, toff, 0).split("\n"):
                 if line.startswith(_NEXT_LINE):
@@ -684,15 +703,34 @@ def block_source(start: int, instrs: list[Instruction], loop_allowed: bool) -> s
                         out.append(f"{ind}{m2[1]}pc = {m2[2]}")
                     else:
                         out.append(ind + line.replace(_NEXT_LINE, "pc = "))
+                    literal = re.fullmatch(r"wz = (\d+)", line)
+                    if literal:
+                        wz_literal = int(literal[1])
+                    elif _WZ_ASSIGN.search(line):
+                        wz_literal = None
                     continue
                 here = ind + m[1]
-                # PC just set to a literal at this level: the loop test is static
+                # PC just set to a literal (or to WZ holding one) at this level:
+                # the loop test is static
                 target = re.fullmatch(re.escape(here) + r"pc = (?:wz = )?(\d+)", out[-1])
-                out.append(f"{here}t += {m[2]}")
-                if loop and (target is None or int(target[1]) == start):
-                    test = "" if target is not None else f"pc == {start} and "
-                    out.append(f"{here}if {test}t + {pre_total} < stop:")
+                to = int(target[1]) if target else None
+                if to is None and out[-1] == f"{here}pc = wz" and wz_literal is not None:
+                    to = wz_literal
+                out_t = int(m[2]) + folded
+                if loop and to == start:
+                    # back to the top: PC is set only when the loop ends (no
+                    # block code reads the PC cell; every exit sets it)
+                    out[-1] = out[-1].replace("pc = ", "", 1) if target and "wz = " in out[-1] else None
+                    out.append(f"{here}t += {out_t}")
+                    out.append(f"{here}if t + {pre_total} < stop:")
                     out.append(f"{here}    continue")
+                    out.append(f"{here}pc = {start}")
+                elif loop and to is None:
+                    out.append(f"{here}t += {out_t}")
+                    out.append(f"{here}if pc == {start} and t + {pre_total} < stop:")
+                    out.append(f"{here}    continue")
+                else:
+                    out.append(f"{here}t += {out_t}")
                 out.append(f"{here}return")
     return "\n".join(line for line in out if line is not None)
 
@@ -700,7 +738,7 @@ def block_source(start: int, instrs: list[Instruction], loop_allowed: bool) -> s
 # Every closure cell of the core a block may use.
 _BLOCK_CELLS = frozenset(_cpu._CELLS) | {
     "memory", "bus_read", "bus_write", "io_read", "io_write", "code_map", "invalidate", "run_singles",
-    "direct", "write_slow",
+    "direct", "direct2", "write_slow",
 }
 _NAME = re.compile(r"\b[A-Za-z_]\w*\b")
 
@@ -767,9 +805,11 @@ class BlockCache:
     invalidation.  ``blocks[addr]`` / ``singles[addr]`` hold the function to
     call with PC = addr (a compile-on-miss function until compiled)."""
 
-    def __init__(self, code_map: bytearray, blocks: list, singles: dict, direct: bytearray) -> None:
+    def __init__(self, code_map: bytearray, blocks: list, singles: dict, direct: bytearray,
+                 direct2: bytearray) -> None:
         self.code_map = code_map
         self.direct = direct                 # 1: a CPU write stores into memory directly
+        self.direct2 = direct2               # direct2[x]: direct[x] and direct[x + 1] (a PUSH)
         self.window = (0, 0)                 # the bus's write_floor, write_ceiling in direct
         self.blocks = blocks
         self.singles = singles
@@ -830,10 +870,10 @@ class BlockCache:
             if code_map[x] and shadow[x] != memory[x]:
                 self.invalidate(x)
         self.live[(kind, start)] = span
-        direct = self.direct
+        direct, direct2 = self.direct, self.direct2
         for x in span:
             code_map[x] = 1
-            direct[x] = 0
+            direct[x] = direct2[x] = direct2[x - 1] = 0     # direct2[-1] is direct2[FFFFH]: 0 anyway
             shadow[x] = memory[x]
             owners.setdefault(x, set()).add((kind, start))
         (self.blocks if kind == 0 else self.singles)[start] = fn
@@ -852,6 +892,7 @@ class BlockCache:
         floor, ceiling = self.window
         direct = self.direct
         direct[addr] = floor <= addr < ceiling
+        self._pairs(addr)
         for key in keys:
             span = self.live.pop(key, None)
             if span is None:
@@ -869,6 +910,15 @@ class BlockCache:
                         del self.owners[x]
                         self.code_map[x] = 0
                         direct[x] = floor <= x < ceiling
+                        self._pairs(x)
+
+    def _pairs(self, x: int) -> None:
+        """direct2 at x - 1 and x after direct[x] changed."""
+        direct, direct2 = self.direct, self.direct2
+        if x:
+            direct2[x - 1] = direct[x - 1] & direct[x]
+        if x < 0xFFFF:
+            direct2[x] = direct[x] & direct[x + 1]
 
     def flush(self) -> None:
         """Forget every compiled block (the cap was reached, or memory was replaced)."""
@@ -896,6 +946,7 @@ class BlockCache:
             direct[lo:hi] = b"\x01" * (hi - lo)
         for x in self.owners:
             direct[x] = 0
+        self.direct2[:] = bytes(map(int.__and__, direct[:0xFFFF], direct[1:0x10000])) + b"\x00"
 
     def check_bus(self) -> None:
         """At run() / step(): blocks compiled for a bus without read hooks
@@ -959,6 +1010,7 @@ class BlockCache:
 _BLOCK_CORE = '''
     code_map = bytearray(0x10000)
     direct = bytearray(0x10001)            # BlockCache keeps it: the window less code bytes
+    direct2 = bytearray(0x10000)           # and this: direct[x] and direct[x + 1]
 
     def write_slow(addr, value):
         """A write not stored directly: outside the bus's window, or into code."""
@@ -995,7 +1047,7 @@ _BLOCK_CORE = '''
     blocks = []                            # start address -> block (run() fills it with block_miss)
     singles = {}                           # start address -> single-instruction block
     single = singles.get
-    cache = BlockCache(code_map, blocks, singles, direct)
+    cache = BlockCache(code_map, blocks, singles, direct, direct2)
     cache.set_window(write_floor, write_ceiling)
 
 '''
