@@ -577,10 +577,11 @@ def _gen_rotate_acc_misc(src: _Source) -> None:
     # HALT                            01110110              ........   4   then NOP M1s of 4 T
     # DI / EI                         11110011 / 11111011   ........   4
     src.handler("base", 0x00, "NOP", "NEXT(1)\nreturn TSTATES")
+    # RLC_A / RRC_A: A rotated (flags.py); C and 5, 3 are bits of the result
     src.handler("base", 0x07, "RLCA",
-                "a = ((a << 1) | (a >> 7)) & 0xFF\nf = (f & 0xC4) | (a & 0x29)\nFLAGS_WRITTEN\nNEXT(1)\nreturn TSTATES")
+                "a = RLC_A[a]\nf = (f & 0xC4) | (a & 0x29)\nFLAGS_WRITTEN\nNEXT(1)\nreturn TSTATES")
     src.handler("base", 0x0F, "RRCA",
-                "f = (f & 0xC4) | (a & 0x01)\na = ((a >> 1) | (a << 7)) & 0xFF\nf |= a & 0x28\nFLAGS_WRITTEN\nNEXT(1)\nreturn TSTATES")
+                "a = RRC_A[a]\nf = (f & 0xC4) | (a & 0x28) | (a >> 7)\nFLAGS_WRITTEN\nNEXT(1)\nreturn TSTATES")
     src.handler("base", 0x17, "RLA",
                 "v = (a << 1) | (f & 0x01)\na = v & 0xFF\nf = (f & 0xC4) | (a & 0x28) | (v >> 8)\nFLAGS_WRITTEN\nNEXT(1)\nreturn TSTATES")
     src.handler("base", 0x1F, "RRA",
@@ -1346,6 +1347,7 @@ _namespace: dict = {
     "SZ53": _flags.SZ53, "SZ53P": _flags.SZ53P, "PARITY": _flags.PARITY,
     "ADD_FLAGS": _flags.ADD_FLAGS, "SUB_FLAGS": _flags.SUB_FLAGS, "CP_FLAGS": _flags.CP_FLAGS,
     "INC_FLAGS": _flags.INC_FLAGS, "DEC_FLAGS": _flags.DEC_FLAGS,
+    "RLC_A": _flags.RLC_A, "RRC_A": _flags.RRC_A,
 }
 exec(compile(GENERATED_SOURCE, "<emu.z80.cpu generated handlers>", "exec"), _namespace)
 _build: Callable = _namespace["build"]

@@ -14,6 +14,8 @@ Tables (all plain lists of ints, built once at import):
   CP_FLAGS[a << 8 | n]   flags of CP n: SUB_FLAGS but 5 and 3 come from the
                          operand n, not the result (Undocumented Z80 Documented, "Undocumented flags")
   INC_FLAGS[v] / DEC_FLAGS[v]  flags (C excluded) of INC/DEC giving result v
+  RLC_A[v] / RRC_A[v]  v rotated left / right by one bit (RLCA, RRCA: the bit
+                       rotated out is also the carry)
 """
 
 from __future__ import annotations
@@ -68,3 +70,7 @@ INC_FLAGS = [SZ53[v] | (H_FLAG if v & 0x0F == 0 else 0) | (PV_FLAG if v == 0x80 
 # DEC r: H when the low nibble wrapped to F, V when 80 -> 7F; N set.
 DEC_FLAGS = [SZ53[v] | (H_FLAG if v & 0x0F == 0x0F else 0) | (PV_FLAG if v == 0x7F else 0) | N_FLAG
              for v in range(256)]
+
+# RLCA / RRCA: A rotated by one bit, the bit that leaves one end entering the other.
+RLC_A = [((v << 1) | (v >> 7)) & 0xFF for v in range(256)]
+RRC_A = [((v >> 1) | (v << 7)) & 0xFF for v in range(256)]
