@@ -158,6 +158,12 @@ _MOTOR_LIMITS = tuple(tuple((name, _LIMIT_VALUES[name]) for name, motors in _LIM
 # The nine winding masks the VI-E gating can produce (peripherals/stepper.py).
 _GATED_MASKS = frozenset(m for m in range(16) if is_gated_mask(m))
 
+# on_latch's and _blocked's "not yet asked" for the world's reach (_reach_floors).
+_ASK = object()
+_NOTHING_CARRIED = id(None)          # _object_cache's key with no box carried
+# state_distance by (target - current) mod 8 (it depends on nothing else)
+_STATE_DISTANCE = tuple(state_distance(0, k) for k in range(HALF_STEPS_PER_STATE_CYCLE))
+
 _EPS = 1e-9   # float tolerance on limit comparisons (angles are sums of exact steps)
 
 # The world bound (MiniMoverArm._out_of_reach): every point of the hand
@@ -229,7 +235,7 @@ class MiniMoverArm:
         if load not in NO_SLIP_RATES:
             raise ValueError(f"load must be one of {sorted(NO_SLIP_RATES)}, not {load!r}")
         self.load = load
-        self.clock_hz = _as_fraction(clock_hz)
+        self.clock_hz = _as_fraction(clock_hz)   # also sets _clock_num, _clock_den
         if self.clock_hz <= 0:
             raise ValueError("clock_hz must be positive")
         self.pose = pose
@@ -307,48 +313,67 @@ class MiniMoverArm:
             raise ValueError("start pose puts the hand below the table top or inside a box")
         self.world.after_move(self.hand_geometry(), self.grip_switch_closed)
 
+    @property
+    def clock_hz(self) -> Fraction:
+        """The emulated clock (T-states per second), an exact rational."""
+        return self._clock_hz
+
+    @clock_hz.setter
+    def clock_hz(self, value: Fraction) -> None:
+        self._clock_hz = value
+        # Fraction's numerator and denominator are properties: on_latch's
+        # slip test reads these plain ints instead.
+        self._clock_num, self._clock_den = value.numerator, value.denominator
+
     # ------------------------------------------------------------ the card contract
 
     def on_latch(self, motor: int, energised: int, tstate: int) -> None:
         """A write to motor latch ``motor`` at absolute T-state ``tstate`` left
         the windings in ``energised`` on (after the card's gating)."""
-        if not isinstance(motor, (int, np.integer)) or not 0 <= motor < MOTOR_COUNT:
-            raise ValueError(f"on_latch: motor must be 0..5, not {motor!r}")
-        if not isinstance(energised, (int, np.integer)) or int(energised) not in _GATED_MASKS:
-            raise ValueError(f"on_latch: winding mask {energised!r} for motor {motor} "
-                             "is not one the NAND gating can produce (VI-E)")
-        self._check_time(tstate)
+        # The card's writes (plain ints, in order) pass one combined test; anything
+        # else goes through _check_latch, which gives the clear errors.
+        last_write = self._last_tstate
+        if (motor.__class__ is int and 0 <= motor < MOTOR_COUNT and energised.__class__ is int
+                and energised in _GATED_MASKS and tstate.__class__ is int and tstate >= 0
+                and (last_write is None or tstate >= last_write)):
+            self._last_tstate = t = tstate
+        else:
+            self._check_latch(motor, energised, tstate)
+            t = int(tstate)
         self._latch_log.append((tstate, motor, energised))
-        previous = self._energised[motor]
-        self._energised[motor] = energised
+        windings = self._energised
+        previous = windings[motor]
+        windings[motor] = energised
         if energised == WINDINGS_FREE:
             return                       # free: no torque, the rotor stays put
         target = STATE_INDEX[energised]
-        current = self._state[motor]
+        states = self._state
+        current = states[motor]
         if target == current:
             return                       # holding the state the rotor is in
-        requested = state_distance(current, target)
-        self._state[motor] = target      # the rotor (re)locks to the field
+        requested = _STATE_DISTANCE[(target - current) % HALF_STEPS_PER_STATE_CYCLE]
+        states[motor] = target           # the rotor (re)locks to the field
         if requested == INDETERMINATE_DISTANCE:
             self.indeterminate_events[motor] += 1
-            self._record(tstate, motor, previous, energised, requested, 0,
-                         indeterminate=True)
+            self._record(t, motor, previous, energised, requested, 0, indeterminate=True)
             return
         sign = 1 if requested > 0 else -1
         last = self._last_move[motor]
         if last is not None:
-            rate = self._rate(motor, sign)
+            rate = self._rates[motor] if motor != HAND else self._rate(HAND, sign)
             # (t - t_prev) * rate < CLOCK_HZ, in integers (CLOCK_HZ = num / den)
-            clock = self.clock_hz
-            if (int(tstate) - int(last)) * rate * clock.denominator < clock.numerator:
+            if (t - last) * rate * self._clock_den < self._clock_num:
                 self.slipped_steps[motor] += abs(requested)
-                self._record(tstate, motor, previous, energised, requested, 0,
-                             slipped=True)
+                self._record(t, motor, previous, energised, requested, 0, slipped=True)
                 return
+        # The world's reach is fixed for the whole write (it changes only in
+        # after_move, below): one _reach_floors for every half-step's question.
+        floors = self._reach_floors()
+        pos = self._pos
         moved = 0
         stalled = False
         for _ in range(abs(requested)):
-            if self._blocked(motor, sign):
+            if self._blocked(motor, sign, floors):
                 stalled = True
                 break
             self._turn(motor, sign)
@@ -357,10 +382,24 @@ class MiniMoverArm:
             self.stalled_steps[motor] += abs(requested) - abs(moved)
         if moved:
             self.steps_made[motor] += abs(moved)
-            self._last_move[motor] = tstate
-            self._world_after_move()
-        self._record(tstate, motor, previous, energised, requested, moved,
-                     stalled=stalled)
+            self._last_move[motor] = t
+            if self._world_after_move(floors):
+                # out of every box's reach: no box between the fingers (_object_steps)
+                steps = self._fixed_object_steps
+                self._object_cache = ((tuple(pos), _NOTHING_CARRIED), steps)
+                self._events.append((t, motor, previous, energised, requested, moved,
+                                     False, stalled, False, False, *pos, steps))
+                return
+        self._record(t, motor, previous, energised, requested, moved, stalled=stalled)
+
+    def _check_latch(self, motor, energised, tstate) -> None:
+        """on_latch's argument checks, each with its clear error."""
+        if not isinstance(motor, (int, np.integer)) or not 0 <= motor < MOTOR_COUNT:
+            raise ValueError(f"on_latch: motor must be 0..5, not {motor!r}")
+        if not isinstance(energised, (int, np.integer)) or int(energised) not in _GATED_MASKS:
+            raise ValueError(f"on_latch: winding mask {energised!r} for motor {motor} "
+                             "is not one the NAND gating can produce (VI-E)")
+        self._check_time(tstate)
 
     #: II-E step 10's faults: None (working), "open" (never reads closed) or
     #: "shorted" (always reads closed).
@@ -626,12 +665,25 @@ class MiniMoverArm:
         answers are fixed: no box between the fingers, ``after_move`` does
         nothing, and (with ``table``) ``penetration`` is 0.  Never with
         ``reference``."""
+        floors = self._reach_floors()
+        return floors is not None and self._above(pos, floors[table])
+
+    def _reach_floors(self) -> tuple[float, float] | None:
+        """What _out_of_reach compares the hand with, as the world stands now:
+        (the highest box top, the same or the table top if higher), or None
+        when the world must be asked (``reference``, or a box carried).  Only
+        ``world.after_move`` changes the answer, so on_latch asks once per
+        write, not at every question."""
         world = self.world
         if self.reference or world.carried is not None:
-            return False
+            return None
         floor = world.highest_box_top()
-        if table and world.table and floor < 0.0:
-            floor = 0.0                              # the table top, Z = 0
+        if world.table and floor < 0.0:
+            return floor, 0.0                        # the table top, Z = 0
+        return floor, floor
+
+    def _above(self, pos, floor: float) -> bool:
+        """_out_of_reach against one of _reach_floors' floors."""
         if floor == -math.inf:
             return True
         return self._lowest_hand_z(pos) > floor + _WORLD_MARGIN_IN
@@ -685,12 +737,18 @@ class MiniMoverArm:
         opening = min(max(g, self._object_steps), self._hand_max_steps) / kin.HAND_STEPS_PER_INCH
         return self._geometry_at(pos, opening)
 
-    def _world_after_move(self) -> None:
-        # Out of reach of every box, with nothing carried, after_move has
-        # nothing to pick up, carry or release.
-        if not self._out_of_reach(self._pos, table=False):
+    def _world_after_move(self, floors=_ASK) -> bool:
+        """The world after the hand moved; True when it was out of every box's
+        reach (_reach_floors, ``floors`` if given), so nothing happened.
+        Out of reach of every box, with nothing carried, after_move has
+        nothing to pick up, carry or release."""
+        if floors is _ASK:
+            floors = self._reach_floors()
+        clear = floors is not None and self._above(self._pos, floors[0])
+        if not clear:
             self.world.after_move(self.hand_geometry(), self.grip_switch_closed)
         self._object_cache = None
+        return clear
 
     def _hand_free_steps(self, pos=None) -> float:
         pos = self._pos if pos is None else pos
@@ -707,24 +765,28 @@ class MiniMoverArm:
             out[name] = max(lo - value, value - hi, 0.0)
         return out
 
-    def _hand_violation(self, pos) -> float:
+    def _hand_violation(self, pos, object_steps=None) -> float:
         g = self._hand_free_steps(pos)
-        lo = self._object_steps - self.grip_spring_travel_steps
+        lo = (self._object_steps if object_steps is None else object_steps) \
+            - self.grip_spring_travel_steps
         return max(lo - g, g - self._hand_max_steps, 0.0)
 
-    def _blocked(self, motor: int, sign: int) -> bool:
+    def _blocked(self, motor: int, sign: int, floors=_ASK) -> bool:
         """Would one half-step of ``motor`` by ``sign`` push a limit that
-        depends on it further out of range?"""
-        after = list(self._pos)
-        after[motor] += sign
+        depends on it further out of range?  ``floors``: _reach_floors as the
+        caller found it for this write (asked here if not given)."""
+        pos = self._pos
         if motor == HAND:
-            v0, v1 = self._hand_violation(self._pos), self._hand_violation(after)
-            return (v1 > _EPS and v1 > v0 + _EPS) or self._world_blocked(after)
+            after = pos.copy()
+            after[HAND] += sign
+            steps = self._object_steps     # at _pos, the same for both
+            v0, v1 = self._hand_violation(pos, steps), self._hand_violation(after, steps)
+            return (v1 > _EPS and v1 > v0 + _EPS) or self._world_blocked(after, floors)
         # Only the limits that involve this motor (_MOTOR_LIMITS), as
         # _limit_violations measures them.
         before_t = self._theta
         after_t = before_t.copy()           # = self._thetas(after): one joint differs
-        after_t[motor] = self._theta0[motor] + self._deg_per_step[motor] * after[motor]
+        after_t[motor] = self._theta0[motor] + self._deg_per_step[motor] * (pos[motor] + sign)
         limits = self.joint_limits
         for name, value in _MOTOR_LIMITS[motor]:
             lo, hi = limits[name]
@@ -734,12 +796,18 @@ class MiniMoverArm:
                 b = value(before_t)
                 if after_v > max(lo - b, b - hi, 0.0) + _EPS:
                     return True
-        return self._world_blocked(after)
+        if floors is not _ASK and floors is not None and floors[1] == -math.inf:
+            return False                    # nothing anywhere to run into (_world_blocked)
+        after = pos.copy()
+        after[motor] += sign
+        return self._world_blocked(after, floors)
 
-    def _world_blocked(self, after) -> bool:
+    def _world_blocked(self, after, floors=_ASK) -> bool:
         """Would the step push the hand (or what it carries) further into the
         table top or a box?"""
-        if self._out_of_reach(after, table=True):
+        if floors is _ASK:
+            floors = self._reach_floors()
+        if floors is not None and self._above(after, floors[1]):
             return False                 # penetration 0 there: nothing in the way
         w1 = self.world.penetration(self.hand_geometry(after))
         if w1 <= 1e-6:
