@@ -376,7 +376,9 @@ class MiniMoverArm:
             if self._blocked(motor, sign, floors):
                 stalled = True
                 break
-            self._turn(motor, sign)
+            pos[motor] += sign           # _turn, inline
+            if motor != HAND:
+                self._theta[motor] = self._theta0[motor] + self._deg_per_step[motor] * pos[motor]
             moved += sign
         if stalled:
             self.stalled_steps[motor] += abs(requested) - abs(moved)
@@ -791,10 +793,9 @@ class MiniMoverArm:
         for name, value in _MOTOR_LIMITS[motor]:
             lo, hi = limits[name]
             a = value(after_t)
-            after_v = max(lo - a, a - hi, 0.0)
-            if after_v > _EPS:
+            if lo - a > _EPS or a - hi > _EPS:      # max(lo - a, a - hi, 0.0) > _EPS
                 b = value(before_t)
-                if after_v > max(lo - b, b - hi, 0.0) + _EPS:
+                if max(lo - a, a - hi, 0.0) > max(lo - b, b - hi, 0.0) + _EPS:
                     return True
         if floors is not _ASK and floors is not None and floors[1] == -math.inf:
             return False                    # nothing anywhere to run into (_world_blocked)

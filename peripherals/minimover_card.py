@@ -65,6 +65,7 @@ describe for this configuration, are returned as 1s).  Some parallel ports inver
 
 from __future__ import annotations
 
+from functools import partial
 from typing import Protocol
 
 from emu.errors import UserError
@@ -314,9 +315,12 @@ class MiniMoverCard:
             pins[2 * bit + 2] = level
         return pins
 
-    def _latch_motor(self, motor: int, pattern: int, tstate: int) -> None:
+    def _latch_motor(self, motor: int, port: int, value: int, tstate: int) -> None:
+        """Motor latch ``motor`` takes D0-D3 of ``value`` at ``tstate`` (``port``,
+        the OUT's port, is what the bus passes: see io_writer)."""
+        pattern = value & PATTERN_MASK
         self.motor_latches[motor] = pattern
-        energised = _ENERGISED[pattern]           # pattern is 4 bits (both callers mask it)
+        energised = _ENERGISED[pattern]
         if self.record:
             self.latch_events.append((tstate, motor, pattern, energised))
             if pattern != ALL_OFF and pattern not in _PHASES:
@@ -326,6 +330,16 @@ class MiniMoverCard:
             self.arm.on_latch(motor, energised, tstate)
 
     # -- the I/O bus side ---------------------------------------------------------------
+    def io_writer(self, port: int):
+        """The callable ``(port, value, tstate)`` the I/O bus calls for an OUT to
+        ``port``, resolved once when the card is attached (emu/trs80/iobus.py): a
+        motor port's latch itself, so a latch write skips io_write's decoding;
+        every other port, io_write."""
+        offset = port - self.base
+        if self.mode == "trs80" and 0 <= offset < MOTOR_COUNT:
+            return partial(self._latch_motor, offset)
+        return self.io_write
+
     def io_read(self, port: int, tstate: int) -> int:
         if self.mode == "parallel" or port - self.base == AUX_INPUT_OFFSET:
             return self.aux_input_value()
@@ -334,11 +348,11 @@ class MiniMoverCard:
 
     def io_write(self, port: int, value: int, tstate: int) -> None:
         if self.mode == "parallel":
-            self._parallel_write(value, tstate)
+            self._parallel_write(port, value, tstate)
             return
         offset = port - self.base
         if offset < MOTOR_COUNT:
-            self._latch_motor(offset, value & PATTERN_MASK, tstate)
+            self._latch_motor(offset, port, value, tstate)
         elif offset == AUX_OUTPUT_OFFSET:
             self.aux_output = value & PATTERN_MASK
             if self.record:
@@ -347,7 +361,7 @@ class MiniMoverCard:
             # DEV7 only enables the input buffer; no latch takes an OUT here.
             self.ignored_writes.append((tstate, value))
 
-    def _parallel_write(self, value: int, tstate: int) -> None:
+    def _parallel_write(self, port: int, value: int, tstate: int) -> None:
         if self.inverting_port:
             value ^= 0xFF
         rising = value & PARALLEL_STROBE_BIT and not self._parallel_register & PARALLEL_STROBE_BIT
@@ -356,7 +370,7 @@ class MiniMoverCard:
             return
         number = (value >> PARALLEL_MOTOR_SHIFT) & PARALLEL_MOTOR_MASK
         if 1 <= number <= MOTOR_COUNT:   # X-B footnote: motor 1 (001) base .. 6 (110) hand
-            self._latch_motor(number - 1, value & PATTERN_MASK, tstate)
+            self._latch_motor(number - 1, port, value, tstate)
         else:
             self.unmapped_strobes.append((tstate, value))
 

@@ -11,6 +11,12 @@ FFH), and an OUT to one is recorded as (port, value, tstate) in
 ``unclaimed_writes`` so a user can see that a program wrote where nothing
 listens.  T-states are the absolute T-states the CPU passes: the instruction's
 start plus the offset of the I/O cycle inside it.
+
+Each port's writer is resolved when a device attaches: the device's
+``io_writer(port)`` if it offers one (a callable taking ``(port, value,
+tstate)``, as io_write does; the MiniMover card gives each motor port its
+latch), else its ``io_write``.  So an OUT costs one table look-up on the bus
+and no decoding the device already did at attach time.
 """
 
 from __future__ import annotations
@@ -37,6 +43,8 @@ class IOBus:
 
     def __init__(self) -> None:
         self._devices: list[IODevice | None] = [None] * PORT_COUNT
+        #: per port, what io_write calls (resolved at attach: _writer)
+        self._writers = [self._unclaimed_write] * PORT_COUNT
         self.unclaimed_writes: list[tuple[int, int, int]] = []
         self.unclaimed_reads = 0
         #: When a list (a tracer sets it), every access is appended to it as
@@ -57,9 +65,22 @@ class IOBus:
                                 f"{device_name(holder)} and {device_name(device)}")
         for port in ports:
             self._devices[port] = device
+            self._writers[port] = self._writer(device, port)
 
     def detach(self, device: IODevice) -> None:
         self._devices = [None if holder is device else holder for holder in self._devices]
+        self._writers = [self._unclaimed_write if holder is None else writer
+                         for holder, writer in zip(self._devices, self._writers)]
+
+    @staticmethod
+    def _writer(device: IODevice, port: int):
+        """What an OUT to ``port`` calls: the device's ``io_writer(port)`` if it
+        has one, else its ``io_write``."""
+        io_writer = getattr(device, "io_writer", None)
+        return device.io_write if io_writer is None else io_writer(port)
+
+    def _unclaimed_write(self, port: int, value: int, tstate: int) -> None:
+        self.unclaimed_writes.append((port, value, tstate))
 
     def device_at(self, port: int) -> IODevice | None:
         return self._devices[port & 0xFF]
@@ -81,13 +102,10 @@ class IOBus:
         return value
 
     def io_write(self, port: int, value: int, tstate: int) -> None:
-        device = self._devices[port & 0xFF]
-        if device is None:
-            self.unclaimed_writes.append((port & 0xFF, value, tstate))
-        else:
-            device.io_write(port & 0xFF, value, tstate)
+        port &= 0xFF
+        self._writers[port](port, value, tstate)
         if self.traffic is not None:
-            self.traffic.append(("w", port & 0xFF, value, tstate))
+            self.traffic.append(("w", port, value, tstate))
 
 
 class CassettePortFF:

@@ -153,6 +153,9 @@ class Model1Memory(Bus):
             self.read_hook_lo = self.read_hook_hi = 0
         self.ei_register_writes: dict[int, int] = {}  # address -> last value written
         self.ignored_writes = 0  # writes to ROM, unused space, the keyboard, above RAM
+        # Port accesses go straight to the I/O bus: the CPU picks these bound
+        # methods up as the bus's io_read / io_write (one call less per OUT).
+        self.io_read, self.io_write = self.io.io_read, self.io.io_write
 
     # -- the Bus contract's memory side -------------------------------------------------
     def read(self, addr: int) -> int:
@@ -174,9 +177,11 @@ class Model1Memory(Bus):
             self.ignored_writes += 1
 
     def io_read(self, port: int, tstate: int) -> int:
+        # (shadowed by the I/O bus's own method in __init__)
         return self.io.io_read(port, tstate)
 
     def io_write(self, port: int, value: int, tstate: int) -> None:
+        # (shadowed by the I/O bus's own method in __init__)
         self.io.io_write(port, value, tstate)
 
     # -- helpers ------------------------------------------------------------------------

@@ -242,3 +242,34 @@ def test_vi_e_gating_exhaustively_over_all_16_latch_values():
         assert bool(card.anomalies) == expected_anomaly, f"{pattern:X}H anomaly report wrong"
     # The clash-free values are exactly Table 16 plus all-off.
     assert sorted(p for p in range(16) if p & 3 != 3 and p & 0xC != 0xC) == sorted(TABLE_16 + [0])
+
+
+def _card_record(card, arm):
+    return (card.latch_events, card.anomalies, card.ignored_writes, card.unmapped_strobes,
+            card.aux_output_events, card.motor_latches, card.aux_output, arm.calls)
+
+
+@pytest.mark.parametrize("make", [lambda arm: MiniMoverCard(0x98, arm=arm),
+                                  lambda arm: MiniMoverCard(0x98, arm=arm, record=False),
+                                  lambda arm: MiniMoverCard.parallel(0x98, arm=arm),
+                                  lambda arm: MiniMoverCard.parallel(0x98, arm=arm,
+                                                                     inverting_port=True)],
+                         ids=["trs80", "trs80-unrecorded", "parallel", "parallel-inverting"])
+def test_writes_through_the_bus_equal_writes_to_the_card(make):
+    """The bus calls each port's writer the card resolved at attach (io_writer):
+    every value to every port, in both modes, leaves the records that the
+    card's own io_write leaves."""
+    direct_arm, bus_arm = ArmSpy(), ArmSpy()
+    direct, on_bus = make(direct_arm), make(bus_arm)
+    bus = IOBus()
+    bus.attach(on_bus, on_bus.ports())
+    t = 0
+    for value in range(256):
+        for port in on_bus.ports():
+            for written in (value ^ 0x80, value):     # bit 7 both ways: Section X's strobe
+                t += 7
+                direct.io_write(port, written, t)
+                bus.io_write(0x3400 | port, written, t)
+    assert bus.unclaimed_writes == []
+    assert _card_record(on_bus, bus_arm) == _card_record(direct, direct_arm)
+    assert len(bus_arm.calls) > 0

@@ -64,3 +64,42 @@ def test_port_ff_minimal():
     assert port.io_read(0xFF, 30) & 0x80
     port.io_write(0xFF, 0x00, 40)                 # OUTSIG* resets the input latch
     assert port.io_read(0xFF, 50) == 0x7F
+
+
+def test_a_device_may_resolve_its_port_writers_at_attach():
+    """``io_writer(port)`` is asked once per port when the device attaches; OUTs
+    then go to what it returned, traffic is still recorded, and a detached
+    port is unclaimed again."""
+
+    class PerPort(Recorder):
+        def __init__(self):
+            super().__init__()
+            self.asked = []
+
+        def io_writer(self, port):
+            self.asked.append(port)
+            if port == 0x99:
+                return lambda p, value, tstate: self.writes.append(("latch", p, value, tstate))
+            return self.io_write
+
+    bus, device = IOBus(), PerPort()
+    bus.attach(device, [0x98, 0x99])
+    bus.traffic = []
+    bus.io_write(0x1299, 0x0A, 100)
+    bus.io_write(0x0098, 0x05, 200)
+    assert device.asked == [0x98, 0x99]
+    assert device.writes == [("latch", 0x99, 0x0A, 100), (0x98, 0x05, 200)]
+    assert bus.traffic == [("w", 0x99, 0x0A, 100), ("w", 0x98, 0x05, 200)]
+    bus.detach(device)
+    bus.io_write(0x0099, 0x01, 300)
+    assert bus.unclaimed_writes == [(0x99, 0x01, 300)] and len(device.writes) == 2
+
+
+def test_the_model1_memory_map_hands_port_accesses_to_its_io_bus():
+    from emu.trs80.memory_map import Model1Memory
+    memory = Model1Memory()
+    device = Recorder(0x5A)
+    memory.io.attach(device, [0x98])
+    memory.io_write(0x0198, 0x07, 10)
+    assert memory.io_read(0x0098, 20) == 0x5A
+    assert device.writes == [(0x98, 0x07, 10)] and device.reads == [(0x98, 20)]
