@@ -546,8 +546,10 @@ def manual_delay_ms(delay: float) -> float:
     return DELAY_BASE_MS + DELAY_PER_D_MS * delay
 
 
+@functools.lru_cache(maxsize=None)
 def max_delay(motors_stepping: int = 1) -> int:
-    """The largest D that :func:`cont_for_delay` maps to CONT <= 65535."""
+    """The largest D that :func:`cont_for_delay` maps to CONT <= 65535 (a
+    constant per ``motors_stepping``, computed once: every @STEP checks D with it)."""
     delay = 0
     step = 1 << 15
     while step:

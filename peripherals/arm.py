@@ -385,13 +385,16 @@ class MiniMoverArm:
         if moved:
             self.steps_made[motor] += abs(moved)
             self._last_move[motor] = t
-            if self._world_after_move(floors):
-                # out of every box's reach: no box between the fingers (_object_steps)
+            if floors is not None and self._above(pos, floors[0]):
+                # _world_after_move with the hand out of every box's reach:
+                # nothing happens, and no box is between the fingers
+                # (_object_steps is the fixed width): the event as _record has it.
                 steps = self._fixed_object_steps
                 self._object_cache = ((tuple(pos), _NOTHING_CARRIED), steps)
                 self._events.append((t, motor, previous, energised, requested, moved,
                                      False, stalled, False, False, *pos, steps))
                 return
+            self._world_after_move(floors)
         self._record(t, motor, previous, energised, requested, moved, stalled=stalled)
 
     def _check_latch(self, motor, energised, tstate) -> None:
@@ -739,18 +742,15 @@ class MiniMoverArm:
         opening = min(max(g, self._object_steps), self._hand_max_steps) / kin.HAND_STEPS_PER_INCH
         return self._geometry_at(pos, opening)
 
-    def _world_after_move(self, floors=_ASK) -> bool:
-        """The world after the hand moved; True when it was out of every box's
-        reach (_reach_floors, ``floors`` if given), so nothing happened.
-        Out of reach of every box, with nothing carried, after_move has
-        nothing to pick up, carry or release."""
+    def _world_after_move(self, floors=_ASK) -> None:
+        """The world after the hand moved (``floors``: _reach_floors, asked
+        here if not given).  Out of reach of every box, with nothing carried,
+        after_move has nothing to pick up, carry or release."""
         if floors is _ASK:
             floors = self._reach_floors()
-        clear = floors is not None and self._above(self._pos, floors[0])
-        if not clear:
+        if floors is None or not self._above(self._pos, floors[0]):
             self.world.after_move(self.hand_geometry(), self.grip_switch_closed)
         self._object_cache = None
-        return clear
 
     def _hand_free_steps(self, pos=None) -> float:
         pos = self._pos if pos is None else pos
@@ -797,7 +797,7 @@ class MiniMoverArm:
                 b = value(before_t)
                 if max(lo - a, a - hi, 0.0) > max(lo - b, b - hi, 0.0) + _EPS:
                     return True
-        if floors is not _ASK and floors is not None and floors[1] == -math.inf:
+        if floors is not None and floors is not _ASK and floors[1] == -math.inf:
             return False                    # nothing anywhere to run into (_world_blocked)
         after = pos.copy()
         after[motor] += sign
