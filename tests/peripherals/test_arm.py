@@ -279,6 +279,30 @@ def test_bad_tstates_are_rejected():
         arm.back_drive(7, 1, 0)
 
 
+def test_numpy_and_bool_arguments_take_the_checked_path_to_the_same_records():
+    """on_latch checks plain ints in one combined test and everything else in
+    _check_latch: numpy integers (and a bool motor, an int to Python) give the
+    records plain ints give, and a write earlier than the last is refused on
+    both paths."""
+    import numpy as np
+
+    writes = [(motor, PHASE_SEQUENCE[(k * (motor + 1)) % 8], 4000 * k)
+              for k in range(1, 60) for motor in (BASE, 1, ELBOW, HAND)]
+    plain, numpy_args, bools = MiniMoverArm(), MiniMoverArm(), MiniMoverArm()
+    for motor, mask, t in writes:
+        plain.on_latch(motor, mask, t)
+        numpy_args.on_latch(np.int64(motor), np.uint8(mask), np.int64(t))
+        bools.on_latch(True if motor == 1 else motor, mask, t)
+    for other in (numpy_args, bools):
+        assert other.step_events.tobytes() == plain.step_events.tobytes()
+        assert other.latch_log.tobytes() == plain.latch_log.tobytes()
+        assert other.state() == plain.state()
+    assert plain.steps_made[BASE] > 0
+    for arm, t in ((plain, 4000), (numpy_args, np.int64(4000))):
+        with pytest.raises(ValueError, match="earlier than the previous write"):
+            arm.on_latch(BASE, 1, t)
+
+
 def test_default_pose_is_half_an_inch_above_the_table13_point():
     tip = MiniMoverArm().fingertip()
     assert (tip.x, tip.y, tip.z) == (pytest.approx(5.0), pytest.approx(0.0),
