@@ -86,9 +86,10 @@ decisions, stated so they can be checked):
 Cost (docs/machine.md, "The arm model's cost"): on_latch runs for every latch
 write the driver makes, so the per-half-step work is kept small without
 changing a record field: the world (peripherals/world.py) is not asked while
-the hand is out of its reach (``_out_of_reach``: a bound on the wrist height),
-the hand geometry reuses the cos/sin of the joints that did not move, and only
-the limits involving the stepping motor are evaluated.  ``reference=True``
+the hand is out of its reach (``_out_of_reach``: a bound on the wrist height,
+against the world's floors found once per write, ``_reach_floors``), the hand
+geometry reuses the cos/sin of the joints that did not move, and only the
+limits involving the stepping motor are evaluated.  ``reference=True``
 asks the world at every half-step, the plain definition the tests compare the
 fast path with (tests/peripherals/test_arm_fast_path.py).
 """
