@@ -389,6 +389,7 @@ def run_zex_tests_in_parallel(program: bytes, indices: Sequence[int] | None = No
     has ``max_tstates`` of its own.  The emulation is the same as a whole run's
     (one test per fresh harness, see :func:`run_zex_test`); only the host runs
     several at once."""
+    import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
     count = len(zex_tests(program))
@@ -402,7 +403,12 @@ def run_zex_tests_in_parallel(program: bytes, indices: Sequence[int] | None = No
         raise UserError(f"jobs: {jobs!r} is not a positive number of processes")
     done: dict[int, ZexTestResult] = {}
     ordered: list[ZexTestResult] = []
-    with ProcessPoolExecutor(max_workers=min(jobs, len(indices))) as pool:
+    # Workers come from a fork server, not a fork of this process: a caller
+    # with threads (a test runner's worker, a UI) cannot hand a worker a lock
+    # held at the fork.  The server imports the engines once for all workers.
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload(["emu.cpm", "emu.z80.blocks"])
+    with ProcessPoolExecutor(max_workers=min(jobs, len(indices)), mp_context=context) as pool:
         submitted = {slot: pool.submit(_run_zex_test_job, (program, indices[slot], engine, max_tstates))
                      for slot in zex_schedule(program, indices)}
         futures = [submitted[slot] for slot in range(len(indices))]
