@@ -946,7 +946,10 @@ class BlockCache:
             direct[lo:hi] = b"\x01" * (hi - lo)
         for x in self.owners:
             direct[x] = 0
-        self.direct2[:] = bytes(map(int.__and__, direct[:0xFFFF], direct[1:0x10000])) + b"\x00"
+        import numpy
+        pairs = numpy.frombuffer(direct, numpy.uint8)
+        self.direct2[:0xFFFF] = (pairs[:0xFFFF] & pairs[1:0x10000]).tobytes()
+        self.direct2[0xFFFF] = 0
 
     def check_bus(self) -> None:
         """At run() / step(): blocks compiled for a bus without read hooks
