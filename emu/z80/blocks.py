@@ -62,6 +62,12 @@ from emu.z80 import cpu as _cpu
 #: A block ends after this many instructions (longer straight-line code is
 #: split into consecutive blocks).
 MAX_BLOCK_INSTRUCTIONS = 48
+#: A block's tree holds at most this many instructions in all (a tail that
+#: both arms of a branch share counts once per arm); past it, taken
+#: branches are side exits.
+MAX_TREE_INSTRUCTIONS = 96
+#: Taken branches followed on one path of a block.
+MAX_FORKS = 4
 #: Compiled blocks kept per CPU; reaching it flushes the CPU's cache.
 MAX_LIVE_BLOCKS = 8192
 #: Code objects kept module-wide (shared by every CPU), oldest evicted first.
@@ -602,27 +608,240 @@ def _slow_write_tail(out: list, begin: int, ind: str, text: str) -> str:
     return ind
 
 
-def block_source(start: int, instrs: list[Instruction], loop_allowed: bool) -> str:
-    """The Python source of ``def blk():`` running ``instrs`` from ``start``."""
-    n = len(instrs)
-    last = instrs[-1]
-    pre_total = sum(ins.tstates for ins in instrs[:-1])
-    loop = (loop_allowed and not last.sequential
-            and (last.term_base == start or re.search(rf"(?<![\w.]){start}(?!\w)", last.text) is not None))
+class Step:
+    """One instruction on a path of a block's tree (block_instructions).
+
+    ``taken``: the path followed where a conditional branch, call or return
+    is taken (nested under its ``if``; the untaken path goes on after it),
+    or None where the taken path is a side exit.  ``ret_to``: for RET, and
+    for the taken arm of RET cc, the return address a CALL earlier on the
+    same path pushed; the block goes on there when the popped address is
+    that one, and exits with PC = the popped address otherwise."""
+
+    __slots__ = ("ins", "taken", "ret_to")
+
+    def __init__(self, ins: Instruction) -> None:
+        self.ins = ins
+        self.taken: list[Step] | None = None
+        self.ret_to: int | None = None
+
+
+class Block(list):
+    """A block's instructions in source order (every copy of a duplicated
+    tail included), with ``tree``: its paths as Steps."""
+
+    tree: list[Step]
+
+
+def _taken_return(ins: Instruction):
+    """A branch's single nested ``return`` (its taken path) in ``ins.flow``:
+    (line index, where it goes: a literal PC, or "ret" for RET cc), or None."""
+    lines = ins.flow.split("\n")
+    nested = [i for i, line in enumerate(lines) if line.startswith(" ") and _RETURN.fullmatch(line)]
+    if len(nested) != 1:
+        return None
+    i = nested[0]
+    assigned = _pc_before(lines, i)
+    if assigned == "wz":
+        literal = [re.fullmatch(r"wz = (\d+)", line) for line in lines[:i]]
+        literal = [x for x in literal if x is not None]
+        assigned = literal[-1][1] if literal else None
+    if assigned is None:
+        return None
+    if assigned.isdigit():
+        return i, int(assigned)
+    if assigned == "v" and ins.mnemonic.startswith("RET "):
+        return i, "ret"
+    return None
+
+
+_PUSHED_LITERAL = re.compile(r"^\s*pushed = \((\d+) \+ (\d+)\) & 0xFFFF$", re.M)
+
+
+def _return_address(ins: Instruction) -> int | None:
+    """The return address a CALL nn / CALL cc,nn / RST p pushes, if literal."""
+    if not ins.mnemonic.startswith(("CALL", "RST")):
+        return None
+    m = _PUSHED_LITERAL.search(ins.text)
+    return (int(m[1]) + int(m[2])) & 0xFFFF if m else None
+
+
+def _ret_tstates(ins: Instruction) -> int | None:
+    """RET's T-states, if it is the plain RET this block can follow."""
+    if ins.mnemonic != "RET" or ins.kind != "end" or len(ins.frags) != 1:
+        return None
+    lines = ins.frags[-1][0].split("\n")
+    if len(lines) < 2 or lines[-2] != "pc = wz = v" or sum(1 for x in lines if "return" in x) != 1:
+        return None
+    m = _RETURN.fullmatch(lines[-1])
+    return int(m[2]) if m and not m[1] else None
+
+
+def _taken_tstates(ins: Instruction) -> int:
+    i, _to = _taken_return(ins)
+    return int(_RETURN.fullmatch(ins.flow.split("\n")[i])[2])
+
+
+def _step_tstates(step: Step) -> int:
+    """T-states from a step's start to where its path goes on (untaken, or RET's return)."""
+    if step.ret_to is not None and step.ins.kind == "end":
+        return _ret_tstates(step.ins)
+    return step.ins.tstates
+
+
+def _is_final(step: Step, last: bool) -> bool:
+    """The path's last step, written as today's final instruction (its own exits)."""
+    return last and step.taken is None and step.ret_to is None and not step.ins.sequential
+
+
+def _last_starts(steps: list[Step], offset: int = 0):
+    """The T-state offset at which each path's last instruction starts."""
+    for j, step in enumerate(steps):
+        if j == len(steps) - 1:
+            yield offset
+        if step.taken is not None:
+            yield from _last_starts(step.taken, offset + _taken_tstates(step.ins))
+        if j < len(steps) - 1:
+            offset += _step_tstates(step)
+
+
+def _finals(steps: list[Step]):
+    """The final instructions (see _is_final) of every path."""
+    for j, step in enumerate(steps):
+        if step.taken is not None:
+            yield from _finals(step.taken)
+        if _is_final(step, j == len(steps) - 1):
+            yield step.ins
+
+
+def _forks(steps: list[Step]) -> bool:
+    return any(s.taken is not None or s.ret_to is not None for s in steps)
+
+
+def _signature(steps: list[Step]) -> tuple:
+    """The tree's shape: part of the code cache's key."""
+    return tuple((s.ins.addr, s.ret_to, None if s.taken is None else _signature(s.taken)) for s in steps)
+
+
+def block_source(start: int, instrs, loop_allowed: bool) -> str:
+    """The Python source of ``def blk():`` running ``instrs`` from ``start``
+    (a Block from block_instructions, or a plain list: one straight path)."""
+    tree = getattr(instrs, "tree", None)
+    if tree is None:
+        tree = [Step(ins) for ins in instrs]
+    pre_max = max(_last_starts(tree))      # the latest start of any path's last instruction
+    loop = loop_allowed and any(
+        last.term_base == start or re.search(rf"(?<![\w.]){start}(?!\w)", last.text) is not None
+        for last in _finals(tree))
     out: list[str] = []
-    if n > 1:
-        out += [f"if t + {pre_total} >= stop:", "    return run_singles()"]
+    if pre_max:
+        out += [f"if t + {pre_max} >= stop:", "    return run_singles()"]
     ind = ""
     if loop:
-        out += _loop_summary(start, instrs, pre_total)
+        if not _forks(tree):
+            out += _loop_summary(start, [s.ins for s in tree], pre_max)
         out.append("while True:")
         ind = "    "
-    offset = 0
-    prefixes = 0        # prefix M1s counted so far in this pass, not yet added to r_extra
+    _emit_path(out, tree, ind, 0, 0, 0, start, loop, pre_max)
+    return "\n".join(line for line in out if line is not None)
+
+
+def _arm_lines(out: list, here: str) -> int:
+    """Where the arm indented ``here`` that ends ``out`` begins (after its ``if``)."""
+    depth = len(here)
+    j = len(out)
+    while j > 0 and out[j - 1] is not None and len(out[j - 1]) - len(out[j - 1].lstrip()) >= depth:
+        j -= 1
+    return j
+
+
+def _emit_instruction(out: list, step: Step | None, ins: Instruction, ind: str, offset: int, k: int,
+                      prefixes: int, counted, follow) -> None:
+    """A non-final instruction's lines: side exits where it branches, or
+    (``follow``: the emitter of the taken path) the taken path nested
+    under its ``if``; RET followed: the guard on the popped address."""
+    frags = list(ins.frags)
+    if ins.kind in ("jump", "branch"):
+        frags[-1] = (ins.flow, frags[-1][1])
+    taken = _taken_return(ins) if follow is not None and step.taken is not None else None
+    first = len(out)
+    for f_index, (text, toff) in enumerate(frags):
+        lines = _shift(text, offset + toff, k + 1).split("\n")
+        for i, line in enumerate(lines):
+            if counted and line == _PREFIX_M1:
+                continue
+            if not (line.startswith(_NEXT_LINE) or _RETURN.fullmatch(line)):
+                out.append(ind + line)
+                continue
+            m = _RETURN.fullmatch(line)
+            if m is None:
+                continue
+            if not m[1]:
+                if follow is not None and step.ret_to is not None and ins.kind == "end":
+                    # RET to the known caller: on if the popped address is that one
+                    test = f"pc != {step.ret_to}"
+                    if any(_CALLOUT.search(x) for x in out[first:] if x is not None):
+                        test += " or stop < 0"
+                    out.append(f"{ind}if {test}:")
+                    out += _exit_here(ind + "    ", None, offset + int(m[2]), k + 1, prefixes)
+                continue
+            if ins.kind != "branch":
+                continue
+            here = ind + m[1]
+            if taken is not None and f_index == len(frags) - 1 and i == taken[0]:
+                to = offset + int(m[2])
+                begin = max(first, _arm_lines(out, here))
+                callout = any(_CALLOUT.search(x) for x in out[begin:] if x is not None)
+                if taken[1] == "ret":
+                    test = f"pc != {step.ret_to}" + (" or stop < 0" if callout else "")
+                    out.append(f"{here}if {test}:")
+                    out += _exit_here(here + "    ", None, to, k + 1, prefixes)
+                else:
+                    # PC is set at the path's exits: drop its store on the way in
+                    for j in range(len(out) - 1, begin - 1, -1):
+                        line_j = out[j]
+                        if line_j is None or len(line_j) - len(line_j.lstrip()) != len(here):
+                            continue
+                        pm = re.fullmatch(r"(\s*)pc = (wz = .+|wz)", line_j)
+                        if pm:
+                            if pm[2] == "wz":
+                                del out[j]
+                            else:
+                                out[j] = pm[1] + pm[2]
+                            break
+                    if callout:
+                        out.append(f"{here}if stop < 0:")
+                        out += _exit(here + "    ", taken[1], to, k + 1, prefixes)
+                follow(here, to)
+                continue
+            if _pc_before(lines, i) is None:
+                out.append(f"{here}pc = {ins.term_base}")
+            out += _exit_here(here, None, offset + int(m[2]), k + 1, prefixes)
+
+
+def _exit_here(indent: str, pc, tstates: int, count: int, prefixes: int) -> list[str]:
+    """An exit whose PC is already set (pc None) or a literal."""
+    lines = [] if pc is None else [f"{indent}pc = {pc}"]
+    lines.append(f"{indent}t += {tstates}")
+    lines.append(f"{indent}r += {count}")
+    if prefixes:
+        lines.append(f"{indent}r_extra += {prefixes}")
+    lines.append(f"{indent}return")
+    return lines
+
+
+def _emit_path(out: list, steps: list[Step], ind: str, offset: int, k0: int, prefixes: int,
+               start: int, loop: bool, pre_max: int) -> None:
+    """One path of the tree from T-state ``offset`` and instruction ``k0``
+    of the pass, with ``prefixes`` prefix M1s not yet added to r_extra."""
     ranges = []         # each non-final instruction's lines in out (_drop_dead_stores)
-    for k, ins in enumerate(instrs):
-        final = k == n - 1
-        if final and not ins.sequential:
+    n = len(steps)
+    for j, step in enumerate(steps):
+        ins = step.ins
+        k = k0 + j
+        last = j == n - 1
+        if _is_final(step, last):
+            _emit_final(out, ins, ind, offset, k + 1, prefixes, start, loop, pre_max)
             break
         out.append(f"{ind}# {ins.addr:04X}")
         begin = len(out)
@@ -634,67 +853,72 @@ def block_source(start: int, instrs: list[Instruction], loop_allowed: bool) -> s
             out.append(f"{ind}r_extra += {prefixes}")
             prefixes = 0
         prefixes += counted or 0
-        for f_index, (text, toff) in enumerate(frags):
-            lines = _shift(text, offset + toff, k + 1).split("\n")
-            for i, line in enumerate(lines):
-                if counted and line == _PREFIX_M1:
-                    continue
-                if line.startswith(_NEXT_LINE) or _RETURN.fullmatch(line):
-                    if ins.kind == "branch" and _RETURN.fullmatch(line) and line.startswith(" "):
-                        m = _RETURN.fullmatch(line)
-                        here = ind + m[1]
-                        if _pc_before(lines, i) is None:
-                            out.append(f"{here}pc = {ins.term_base}")
-                        out.append(f"{here}t += {offset + int(m[2])}")
-                        out.append(f"{here}r += {k + 1}")
-                        if prefixes:
-                            out.append(f"{here}r_extra += {prefixes}")
-                        out.append(f"{here}return")
-                    continue
-                out.append(ind + line)
-        offset += ins.tstates
-        if final:
-            out += _exit(ind, ins.next, offset, n, prefixes)
+        forked = step.taken is not None or step.ret_to is not None
+        if forked:
+            # where the untaken path needs a stop test: as if the taken path were a side exit
+            scratch: list[str] = []
+            _emit_instruction(scratch, step, ins, ind, offset, k, prefixes, counted, None)
+            untaken_stop = (ins.kind != "end" and ins.callout
+                            and not _callouts_only_before_exits(scratch, 0, ind))
+
+            def follow(here, to, step=step, k=k, prefixes=prefixes):
+                _emit_path(out, step.taken, here, to, k + 1, prefixes, start, loop, pre_max)
+        else:
+            follow = None
+        _emit_instruction(out, step, ins, ind, offset, k, prefixes, counted, follow)
+        offset += _step_tstates(step)
+        following = step.ret_to if ins.kind == "end" else ins.next
+        if last:
+            out += _exit(ind, following, offset, k + 1, prefixes)
+        elif forked:
+            if untaken_stop:
+                out.append(f"{ind}if stop < 0:")
+                out += _exit(ind + "    ", following, offset, k + 1, prefixes)
         elif ins.callout and not _callouts_only_before_exits(out, begin, ind):
             inner = _slow_write_tail(out, begin, ind, ins.text)
             out.append(f"{inner}if stop < 0:")
             out += _exit(inner + "    ", ins.next, offset, k + 1, prefixes)
-        if not final:
+        if not last:
             ranges.append((begin, len(out)))
     if DROP_DEAD_STORES:
         _drop_dead_stores(out, ranges, ind)
-    if not last.sequential:
-        out.append(f"{ind}# {last.addr:04X}")
-        out.append(f"{ind}r += {n}")
-        if prefixes:
-            out.append(f"{ind}r_extra += {prefixes}")
-        if pre_total:
-            out.append(f"{ind}t += {pre_total}")
-        if _needs_pc_preamble(last.frags[-1][0]):
-            out.append(f"{ind}pc = {last.term_base}")
-        for text, toff in last.frags:
-            for line in _shift(text, toff, 0).split("\n"):
-                if line.startswith(_NEXT_LINE):
-                    out.append(ind + "pc = " + line[len(_NEXT_LINE):])
-                    continue
-                m = _RETURN.fullmatch(line)
-                if m is None:
-                    m2 = re.fullmatch(r"(\s*)" + _NEXT_LINE + r"(\d+)", line)
-                    if m2:
-                        out.append(f"{ind}{m2[1]}pc = {m2[2]}")
-                    else:
-                        out.append(ind + line.replace(_NEXT_LINE, "pc = "))
-                    continue
-                here = ind + m[1]
-                # PC just set to a literal at this level: the loop test is static
-                target = re.fullmatch(re.escape(here) + r"pc = (?:wz = )?(\d+)", out[-1])
-                out.append(f"{here}t += {m[2]}")
-                if loop and (target is None or int(target[1]) == start):
-                    test = "" if target is not None else f"pc == {start} and "
-                    out.append(f"{here}if {test}t + {pre_total} < stop:")
-                    out.append(f"{here}    continue")
-                out.append(f"{here}return")
-    return "\n".join(line for line in out if line is not None)
+
+
+def _emit_final(out: list, last: Instruction, ind: str, pre_total: int, n: int, prefixes: int,
+                start: int, loop: bool, pre_max: int) -> None:
+    """A path's last instruction, which sets PC itself: T-states and the
+    instruction count written back first, then its own exits; a taken
+    branch back to ``start`` loops while the next pass fits before stop."""
+    out.append(f"{ind}# {last.addr:04X}")
+    out.append(f"{ind}r += {n}")
+    if prefixes:
+        out.append(f"{ind}r_extra += {prefixes}")
+    if pre_total:
+        out.append(f"{ind}t += {pre_total}")
+    if _needs_pc_preamble(last.frags[-1][0]):
+        out.append(f"{ind}pc = {last.term_base}")
+    for text, toff in last.frags:
+        for line in _shift(text, toff, 0).split("\n"):
+            if line.startswith(_NEXT_LINE):
+                out.append(ind + "pc = " + line[len(_NEXT_LINE):])
+                continue
+            m = _RETURN.fullmatch(line)
+            if m is None:
+                m2 = re.fullmatch(r"(\s*)" + _NEXT_LINE + r"(\d+)", line)
+                if m2:
+                    out.append(f"{ind}{m2[1]}pc = {m2[2]}")
+                else:
+                    out.append(ind + line.replace(_NEXT_LINE, "pc = "))
+                continue
+            here = ind + m[1]
+            # PC just set to a literal at this level: the loop test is static
+            target = re.fullmatch(re.escape(here) + r"pc = (?:wz = )?(\d+)", out[-1])
+            out.append(f"{here}t += {m[2]}")
+            if loop and (target is None or int(target[1]) == start):
+                test = "" if target is not None else f"pc == {start} and "
+                out.append(f"{here}if {test}t + {pre_max} < stop:")
+                out.append(f"{here}    continue")
+            out.append(f"{here}return")
 
 
 # Every closure cell of the core a block may use.
@@ -731,31 +955,79 @@ def _compile_block(start: int, instrs: list[Instruction], loop_allowed: bool, ke
 
 
 def block_instructions(memory, pc: int, volatile=lambda ins: False,
-                       read_hooks: bool = True) -> list[Instruction]:
-    """The instructions of the block starting at ``pc``: through jumps to
-    literal targets and past conditional branches (their side exits), up
-    to an instruction that ends blocks, a branch back to ``pc`` (the block
-    then loops), an address already in the block, a volatile instruction
-    (not included), or MAX_BLOCK_INSTRUCTIONS."""
-    instrs: list[Instruction] = []
-    starts = set()
-    addr = pc
-    while len(instrs) < MAX_BLOCK_INSTRUCTIONS:
-        ins = decode(memory, addr, read_hooks)
-        if volatile(ins):
-            break
-        instrs.append(ins)
-        starts.add(addr)
-        if ins.kind == "end":
-            break
-        if ins.kind == "jump" and ins.next == pc:
-            break                      # the back edge of a loop: last, so the block loops
-        if ins.kind == "branch" and pc in ins.targets:
-            break
-        if ins.next in starts:
-            break                      # into the block again: end it there
-        addr = ins.next
-    return instrs
+                       read_hooks: bool = True) -> Block:
+    """The block starting at ``pc``, as a tree of paths (Block.tree).
+
+    A path follows the code through jumps and calls to literal targets, and
+    past conditional branches: where the branch is taken, the path forks
+    (its taken arm is followed as a nested path, the tail both arms share
+    duplicated) while the tree has room (MAX_TREE_INSTRUCTIONS, MAX_FORKS on
+    a path), else the taken path is a side exit.  RET, and RET cc taken,
+    go on at the return address a CALL earlier on the path pushed (guarded
+    at run time: see Step).  A path ends at an instruction that ends blocks,
+    a branch back to ``pc`` (the block then loops), an address already on
+    the path, a volatile instruction (not included), or
+    MAX_BLOCK_INSTRUCTIONS on the path."""
+    block = Block()
+    budget = [MAX_TREE_INSTRUCTIONS]
+
+    def path(addr: int, on_path: set, forks: int, rets: tuple, length: int) -> list[Step]:
+        steps: list[Step] = []
+        while length < MAX_BLOCK_INSTRUCTIONS and budget[0] > 0:
+            ins = decode(memory, addr, read_hooks)
+            if volatile(ins):
+                break
+            step = Step(ins)
+            steps.append(step)
+            block.append(ins)
+            budget[0] -= 1
+            length += 1
+            on_path.add(addr)
+            if ins.kind == "end":
+                to = rets[-1] if rets else None
+                if (to is None or to in on_path or _ret_tstates(ins) is None
+                        or length >= MAX_BLOCK_INSTRUCTIONS or budget[0] <= 0):
+                    break
+                step.ret_to = to
+                rets = rets[:-1]
+                addr = to
+                continue
+            if ins.kind == "jump" and ins.next == pc:
+                break                  # the back edge of a loop: last, so the block loops
+            if ins.kind == "branch" and pc in ins.targets:
+                break
+            if ins.kind == "branch" and forks < MAX_FORKS and budget[0] > 1 and ins.next not in on_path:
+                taken = _taken_return(ins)
+                to = None
+                if taken is not None and taken[1] == "ret":
+                    if rets and rets[-1] not in on_path and rets[-1] != pc:
+                        to = rets[-1]
+                elif taken is not None and taken[1] not in on_path:
+                    to = taken[1]
+                if to is not None:
+                    pushed = _return_address(ins)
+                    arm_rets = (rets[:-1] if taken[1] == "ret" else
+                                rets + (pushed,) if pushed is not None else rets)
+                    budget[0] -= 1              # room for the untaken path's next instruction
+                    arm = path(to, set(on_path), forks + 1, arm_rets, length)
+                    budget[0] += 1
+                    if arm:
+                        step.taken = arm
+                        if taken[1] == "ret":
+                            step.ret_to = to
+            if ins.kind == "jump":
+                pushed = _return_address(ins)
+                if pushed is not None:
+                    rets = rets + (pushed,)
+            if ins.next in on_path:
+                break                      # into the path again: end it there
+            addr = ins.next
+        if steps and steps[-1].ins.kind == "end":
+            steps[-1].ret_to = None        # no room after it: RET as it is, the last
+        return steps
+
+    block.tree = path(pc, set(), 0, (), 0)
+    return block
 
 
 # ---------------------------------------------------------------------------
@@ -816,7 +1088,9 @@ class BlockCache:
         began = time.perf_counter()
         addrs = [x for ins in instrs for x in ins.addrs]
         loop_allowed = kind == 0
-        key = (start, loop_allowed, SUMMARISE_LOOPS, DROP_DEAD_STORES, self.read_hooks, bytes(memory[x] for x in addrs))
+        tree = getattr(instrs, "tree", None)
+        key = (start, loop_allowed, SUMMARISE_LOOPS, DROP_DEAD_STORES, self.read_hooks,
+               None if tree is None else _signature(tree), bytes(memory[x] for x in addrs))
         code = _compile_block(start, instrs, loop_allowed, key)
         cells = self.cells
         fn = types.FunctionType(code, _block_globals, code.co_name, None,
