@@ -614,3 +614,107 @@ def test_instruction_pc_names_the_stepping_instruction(engine):
         cpu.step()
         seen.append(("step", cpu.instruction_pc))
     assert seen == [("step", 0x4200), ("step", 0x4202), ("out", 0x4205), ("step", 0x4205)]
+
+
+# ---------------------------------------------------------------------------
+# Blocks as trees: both arms of a branch followed, RET to a known caller
+# ---------------------------------------------------------------------------
+
+SUBS = ORG + 0x400          # subroutines, 40H bytes apart
+
+# straight-line pieces (no branch): ALU ops, loads, flag setters, stack, I/O,
+# an NMI, stores into code
+_plain = st.one_of(
+    st.builds(lambda r, n: bytes([0x06 | r << 3, n]), _reg, _byte),            # LD r,n
+    st.builds(lambda op: bytes([0x80 | op]), st.integers(0, 63)),              # ALU r / (HL)
+    st.builds(lambda op, n: bytes([0xC6 | op << 3, n]), st.integers(0, 7), _byte),   # ALU n
+    st.sampled_from([bytes([op]) for op in (0x37, 0x3F, 0x07, 0x0F, 0x17, 0x1F, 0x04, 0x0D,
+                                            0x23, 0x2B, 0xEB, 0xD9, 0x08, 0xC5, 0xC1, 0xF5, 0xF1)]),
+    st.builds(lambda n: bytes([0xD3, n]), _byte),                               # OUT (n),A
+    st.just(bytes([0xD3, 0x66])),                                               # OUT: an NMI
+    st.builds(lambda n: bytes([0xDB, n]), _byte),                               # IN A,(n)
+    st.builds(lambda off, v: bytes([0x3E, v, 0x32, (ORG + off) & 0xFF, (ORG + off) >> 8]),
+              st.integers(0, 0x60), _byte),                                     # a store into code
+    st.builds(lambda p, d, n: bytes([p, 0x36, d, n]), st.sampled_from([0xDD, 0xFD]), _byte, _byte),
+    st.just(bytes([0xED, 0x5F])),                                               # LD A,R
+)
+
+
+def _call(c, sub: int) -> bytes:
+    to = SUBS + 0x40 * sub
+    return bytes([0xCD if c is None else 0xC4 | c << 3, to & 0xFF, to >> 8])
+
+
+@st.composite
+def _piece(draw, base: int, depth: int) -> bytes:
+    """A piece of main code at ``base``: plain code, a call, a forward
+    branch over plain code (JR cc or JP cc: the arms join), or a loop whose
+    body is pieces (DJNZ, or two nested DEC/JR NZ loops)."""
+    kind = draw(st.sampled_from(["plain", "call", "jr", "jp"] + (["djnz", "nested"] if depth else [])))
+    if kind == "plain":
+        return draw(_plain)
+    if kind == "call":
+        return _call(draw(st.one_of(st.none(), st.integers(0, 7))), draw(st.integers(0, 5)))
+    if kind in ("jr", "jp"):
+        inner = b"".join(draw(st.lists(_plain, max_size=3)))
+        c = draw(st.integers(0, 3 if kind == "jr" else 7))
+        if kind == "jr":
+            return bytes([0x20 | c << 3, len(inner)]) + inner
+        to = base + 3 + len(inner)
+        return bytes([0xC2 | c << 3, to & 0xFF, to >> 8]) + inner
+    head = bytes([0x06, draw(st.integers(1, 6))]) if kind == "djnz" else \
+        bytes([0x0E, draw(st.integers(1, 4)), 0x1E, draw(st.integers(1, 4))])
+    body = draw(_code(base + len(head), depth - 1, 4))
+    if kind == "djnz":
+        return head + body + bytes([0x10, _rel(-len(body) - 2)])
+    # C outer, E inner: body ; DEC E ; JR NZ body ; DEC C ; JR NZ (back to LD E,n)
+    return head + body + bytes([0x1D, 0x20, _rel(-len(body) - 3), 0x0D, 0x20, _rel(-len(body) - 8)])
+
+
+@st.composite
+def _code(draw, base: int, depth: int, most: int) -> bytes:
+    out = b""
+    for _ in range(draw(st.integers(1, most))):
+        out += draw(_piece(base + len(out), depth))
+    return out
+
+
+def _sub_body(calls: bool):
+    """A subroutine: RET cc on the way, a tampered return address, nested calls."""
+    parts = [
+        _plain,
+        st.builds(lambda c: bytes([0xC0 | c << 3]), st.integers(0, 7)),     # RET cc
+        st.just(bytes([0xE1, 0x23, 0xE5])),             # POP HL ; INC HL ; PUSH HL: returns a byte on
+        st.builds(lambda n: bytes([0x21, n, ORG >> 8, 0xE3]), st.integers(0, 0x3F)),  # LD HL,nn ; EX (SP),HL
+        st.just(bytes([0xE1])),                         # POP HL: returns to the caller's caller
+        st.just(bytes([0xE5])),                         # PUSH HL: returns to HL
+    ]
+    if calls:     # subroutines 0-3 may call 4 and 5, which call nothing
+        parts += [st.builds(_call, st.one_of(st.none(), st.integers(0, 7)), st.integers(4, 5))]
+    return st.lists(st.one_of(*parts), max_size=5).map(lambda xs: b"".join(xs)[:0x3F] + bytes([0xC9]))
+
+
+def _tree_program(main: bytes, subs) -> bytes:
+    image = bytearray(0x400 + 0x40 * len(subs))
+    main = main[:0x3FF] + bytes([0x76])
+    image[:len(main)] = main
+    for i, sub in enumerate(subs):
+        image[0x400 + 0x40 * i:0x400 + 0x40 * i + len(sub)] = sub
+    return bytes(image)
+
+
+_tree_programs = st.builds(_tree_program, _code(ORG, 2, 10),
+                           st.tuples(*[_sub_body(i < 4) for i in range(6)]))
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(program=_tree_programs, events=_events, budget=st.integers(1, 60_000))
+def test_tree_blocks_match_closures(program, events, budget):
+    _assert_same(program, events, max(budget, events[-1][0] if events else 0))
+
+
+@pytest.mark.slow
+@settings(max_examples=1000, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(program=_tree_programs, events=_events, budget=st.integers(1, 60_000))
+def test_tree_blocks_match_closures_long(program, events, budget):
+    _assert_same(program, events, max(budget, events[-1][0] if events else 0))
