@@ -616,14 +616,17 @@ class Step:
     or None where the taken path is a side exit.  ``ret_to``: for RET, and
     for the taken arm of RET cc, the return address a CALL earlier on the
     same path pushed; the block goes on there when the popped address is
-    that one, and exits with PC = the popped address otherwise."""
+    that one, and exits with PC = the popped address otherwise.  ``back``:
+    the path goes on at the block's start (a back edge: the block loops).
+    An empty ``taken`` is a taken arm that is such a back edge."""
 
-    __slots__ = ("ins", "taken", "ret_to")
+    __slots__ = ("ins", "taken", "ret_to", "back")
 
     def __init__(self, ins: Instruction) -> None:
         self.ins = ins
         self.taken: list[Step] | None = None
         self.ret_to: int | None = None
+        self.back = False
 
 
 class Block(list):
@@ -691,7 +694,7 @@ def _step_tstates(step: Step) -> int:
 
 def _is_final(step: Step, last: bool) -> bool:
     """The path's last step, written as today's final instruction (its own exits)."""
-    return last and step.taken is None and step.ret_to is None and not step.ins.sequential
+    return last and step.taken is None and step.ret_to is None and not step.back and not step.ins.sequential
 
 
 def _last_starts(steps: list[Step], offset: int = 0):
@@ -715,12 +718,17 @@ def _finals(steps: list[Step]):
 
 
 def _forks(steps: list[Step]) -> bool:
-    return any(s.taken is not None or s.ret_to is not None for s in steps)
+    return any(s.taken is not None or s.ret_to is not None or s.back for s in steps)
+
+
+def _back_edges(steps: list[Step]) -> bool:
+    return any(s.back or s.taken == [] or (s.taken is not None and _back_edges(s.taken)) for s in steps)
 
 
 def _signature(steps: list[Step]) -> tuple:
     """The tree's shape: part of the code cache's key."""
-    return tuple((s.ins.addr, s.ret_to, None if s.taken is None else _signature(s.taken)) for s in steps)
+    return tuple((s.ins.addr, s.ret_to, s.back, None if s.taken is None else _signature(s.taken))
+                 for s in steps)
 
 
 def block_source(start: int, instrs, loop_allowed: bool) -> str:
@@ -730,9 +738,9 @@ def block_source(start: int, instrs, loop_allowed: bool) -> str:
     if tree is None:
         tree = [Step(ins) for ins in instrs]
     pre_max = max(_last_starts(tree))      # the latest start of any path's last instruction
-    loop = loop_allowed and any(
+    loop = loop_allowed and (_back_edges(tree) or any(
         last.term_base == start or re.search(rf"(?<![\w.]){start}(?!\w)", last.text) is not None
-        for last in _finals(tree))
+        for last in _finals(tree)))
     out: list[str] = []
     if pre_max:
         out += [f"if t + {pre_max} >= stop:", "    return run_singles()"]
@@ -819,6 +827,18 @@ def _emit_instruction(out: list, step: Step | None, ins: Instruction, ind: str, 
             out += _exit_here(here, None, offset + int(m[2]), k + 1, prefixes)
 
 
+def _back_edge(indent: str, start: int, tstates: int, count: int, prefixes: int, loop: bool,
+               pre_max: int) -> list[str]:
+    """A path that goes on at the block's start: the next pass, if it fits before stop."""
+    if not loop:
+        return _exit(indent, start, tstates, count, prefixes)
+    lines = [f"{indent}t += {tstates}", f"{indent}r += {count}"]
+    if prefixes:
+        lines.append(f"{indent}r_extra += {prefixes}")
+    return lines + [f"{indent}if t + {pre_max} < stop:", f"{indent}    continue",
+                    f"{indent}pc = {start}", f"{indent}return"]
+
+
 def _exit_here(indent: str, pc, tstates: int, count: int, prefixes: int) -> list[str]:
     """An exit whose PC is already set (pc None) or a literal."""
     lines = [] if pc is None else [f"{indent}pc = {pc}"]
@@ -862,13 +882,18 @@ def _emit_path(out: list, steps: list[Step], ind: str, offset: int, k0: int, pre
                             and not _callouts_only_before_exits(scratch, 0, ind))
 
             def follow(here, to, step=step, k=k, prefixes=prefixes):
-                _emit_path(out, step.taken, here, to, k + 1, prefixes, start, loop, pre_max)
+                if step.taken:
+                    _emit_path(out, step.taken, here, to, k + 1, prefixes, start, loop, pre_max)
+                else:
+                    out.extend(_back_edge(here, start, to, k + 1, prefixes, loop, pre_max))
         else:
             follow = None
         _emit_instruction(out, step, ins, ind, offset, k, prefixes, counted, follow)
         offset += _step_tstates(step)
         following = step.ret_to if ins.kind == "end" else ins.next
-        if last:
+        if last and step.back:
+            out += _back_edge(ind, start, offset, k + 1, prefixes, loop, pre_max)
+        elif last:
             out += _exit(ind, following, offset, k + 1, prefixes)
         elif forked:
             if untaken_stop:
@@ -985,8 +1010,13 @@ def block_instructions(memory, pc: int, volatile=lambda ins: False,
             on_path.add(addr)
             if ins.kind == "end":
                 to = rets[-1] if rets else None
-                if (to is None or to in on_path or _ret_tstates(ins) is None
-                        or length >= MAX_BLOCK_INSTRUCTIONS or budget[0] <= 0):
+                if to is None or _ret_tstates(ins) is None:
+                    break
+                if to == pc:
+                    step.ret_to = to
+                    step.back = True       # back to the block's start: it loops
+                    break
+                if to in on_path or length >= MAX_BLOCK_INSTRUCTIONS or budget[0] <= 0:
                     break
                 step.ret_to = to
                 rets = rets[:-1]
@@ -996,11 +1026,12 @@ def block_instructions(memory, pc: int, volatile=lambda ins: False,
                 break                  # the back edge of a loop: last, so the block loops
             if ins.kind == "branch" and pc in ins.targets:
                 break
-            if ins.kind == "branch" and forks < MAX_FORKS and budget[0] > 1 and ins.next not in on_path:
+            if (ins.kind == "branch" and forks < MAX_FORKS and budget[0] > 1
+                    and (ins.next not in on_path or ins.next == pc)):
                 taken = _taken_return(ins)
                 to = None
                 if taken is not None and taken[1] == "ret":
-                    if rets and rets[-1] not in on_path and rets[-1] != pc:
+                    if rets and (rets[-1] not in on_path or rets[-1] == pc):
                         to = rets[-1]
                 elif taken is not None and taken[1] not in on_path:
                     to = taken[1]
@@ -1009,9 +1040,9 @@ def block_instructions(memory, pc: int, volatile=lambda ins: False,
                     arm_rets = (rets[:-1] if taken[1] == "ret" else
                                 rets + (pushed,) if pushed is not None else rets)
                     budget[0] -= 1              # room for the untaken path's next instruction
-                    arm = path(to, set(on_path), forks + 1, arm_rets, length)
+                    arm = [] if to == pc else path(to, set(on_path), forks + 1, arm_rets, length)
                     budget[0] += 1
-                    if arm:
+                    if arm or to == pc:         # (empty: a back edge to the start)
                         step.taken = arm
                         if taken[1] == "ret":
                             step.ret_to = to
@@ -1019,10 +1050,13 @@ def block_instructions(memory, pc: int, volatile=lambda ins: False,
                 pushed = _return_address(ins)
                 if pushed is not None:
                     rets = rets + (pushed,)
+            if ins.next == pc and ins.kind != "jump":
+                step.back = True           # back to the block's start: it loops
+                break
             if ins.next in on_path:
                 break                      # into the path again: end it there
             addr = ins.next
-        if steps and steps[-1].ins.kind == "end":
+        if steps and steps[-1].ins.kind == "end" and not steps[-1].back:
             steps[-1].ret_to = None        # no room after it: RET as it is, the last
         return steps
 
