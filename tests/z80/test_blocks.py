@@ -718,3 +718,105 @@ def test_tree_blocks_match_closures(program, events, budget):
 @given(program=_tree_programs, events=_events, budget=st.integers(1, 60_000))
 def test_tree_blocks_match_closures_long(program, events, budget):
     _assert_same(program, events, max(budget, events[-1][0] if events else 0))
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_loop_whose_body_forks_runs_as_one_block(engine):
+    # the DDA loop's shape: a conditional branch in a DJNZ loop, both arms
+    # joining before the DJNZ (Table 17's ST6 ... JR NC,ST8 ... ST10 DJNZ ST6)
+    program = bytes([
+        0x3E, 0x2D,              # 8000 LD A,2DH      (00101101B: carries 1,0,1,1,0,1)
+        0x06, 0x06,              # 8002 LD B,6
+        0x11, 0x00, 0x00,        # 8004 LD DE,0
+        0x0F,                    # 8007 RRCA
+        0x30, 0x03,              # 8008 JR NC,800DH
+        0x14,                    # 800A INC D
+        0x18, 0x01,              # 800B JR 800EH
+        0x1C,                    # 800D INC E
+        0x10, 0xF7,              # 800E DJNZ 8007H
+        0x76,                    # 8010 HALT
+    ])
+    memory = bytearray(0x10000)
+    memory[ORG:ORG + len(program)] = program
+    tree = blocks.block_instructions(memory, ORG + 7).tree
+    assert [s.ins.addr for s in tree] == [0x8007, 0x8008, 0x800A, 0x800B, 0x800E]
+    assert [s.ins.addr for s in tree[1].taken] == [0x800D, 0x800E]      # the taken arm, its DJNZ a copy
+    assert "while True:" in blocks.block_source(ORG + 7, blocks.block_instructions(memory, ORG + 7), True)
+    cpu, _bus = _machine(engine, program)
+    assert cpu.run(10_000) == "halt"
+    state = cpu.get_state()
+    assert (state["d"], state["e"], state["b"]) == (4, 2, 0)
+    # four passes with the carry (RRCA, JR NC not taken, INC D, JR), two without
+    # (RRCA, JR NC taken, INC E), DJNZ taken five times, then HALT
+    assert cpu.tstates == 7 + 7 + 10 + 4 * (4 + 7 + 4 + 12) + 2 * (4 + 12 + 4) + 5 * 13 + 8 + 4
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_return_to_a_tampered_address_leaves_the_block(engine):
+    # the block follows CALL into the subroutine and RET back to the caller
+    # behind a guard on the popped address: this callee returns a byte later
+    program = bytes([
+        0x3E, 0x00,              # 8000 LD A,0
+        0xCD, 0x08, 0x80,        # 8002 CALL 8008H
+        0x3C,                    # 8005 INC A        (skipped)
+        0x3C,                    # 8006 INC A
+        0x76,                    # 8007 HALT
+        0xE1,                    # 8008 POP HL
+        0x23,                    # 8009 INC HL
+        0xE5,                    # 800A PUSH HL
+        0xC9,                    # 800B RET          (to 8006H)
+    ])
+    memory = bytearray(0x10000)
+    memory[ORG:ORG + len(program)] = program
+    tree = blocks.block_instructions(memory, ORG).tree
+    assert tree[5].ins.mnemonic == "RET" and tree[5].ret_to == 0x8005
+    assert "if pc != 32773" in blocks.block_source(ORG, blocks.block_instructions(memory, ORG), True)
+    cpu, _bus = _machine(engine, program)
+    assert cpu.run(10_000) == "halt"
+    state = cpu.get_state()
+    assert (state["a"], state["pc"], state["sp"]) == (1, 0x8008, STACK)
+    assert cpu.tstates == 7 + 17 + 10 + 6 + 11 + 10 + 4 + 4
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_conditional_call_and_return_in_a_loop(engine):
+    # ZEXDOC's shape: CALL C in a loop, to a subroutine with a forward JP NZ
+    # and RET Z / RET; the block that starts at the CALL's continuation
+    # follows the loop's JP NZ round, into the call and back, and loops
+    program = bytes([
+        0x06, 0x08,              # 8000 LD B,8
+        0x3E, 0xA5,              # 8002 LD A,A5H      (RRCA carries 1,0,1,0,0,1,0,1: four calls)
+        0x0E, 0x00,              # 8004 LD C,0
+        0x11, 0x00, 0x00,        # 8006 LD DE,0
+        0x0F,                    # 8009 RRCA
+        0xF5,                    # 800A PUSH AF
+        0xDC, 0x15, 0x80,        # 800B CALL C,8015H
+        0xF1,                    # 800E POP AF
+        0x05,                    # 800F DEC B
+        0xC2, 0x09, 0x80,        # 8010 JP NZ,8009H
+        0x76,                    # 8013 HALT
+        0x00,                    # 8014 NOP
+        0x0C,                    # 8015 INC C
+        0x79,                    # 8016 LD A,C
+        0xE6, 0x02,              # 8017 AND 2
+        0xC2, 0x1D, 0x80,        # 8019 JP NZ,801DH
+        0x13,                    # 801C INC DE        (flags kept for RET Z)
+        0xC8,                    # 801D RET Z
+        0x0C,                    # 801E INC C
+        0xC9,                    # 801F RET
+    ])
+    memory = bytearray(0x10000)
+    memory[ORG:ORG + len(program)] = program
+    after_call = ORG + 0x0E
+    tree = blocks.block_instructions(memory, after_call).tree
+    assert tree[2].ins.addr == 0x8010 and tree[2].taken is not None     # JP NZ,8009H: followed
+    source = blocks.block_source(after_call, blocks.block_instructions(memory, after_call), True)
+    assert "while True:" in source and f"if pc != {after_call}" in source
+    cpu, _bus = _machine(engine, program)
+    assert cpu.run(100_000) == "halt"
+    # calls with C = 0, 1, 3, 4: C&2 after INC C is 0 (RET Z taken, INC DE),
+    # 2 (JP NZ taken, RET Z not, INC C), 0, 0
+    state = cpu.get_state()
+    assert (state["c"], state["d"] << 8 | state["e"]) == (5, 3)
+    assert state["pc"] == 0x8014 and state["sp"] == STACK
+    assert state["b"] == 0
