@@ -501,7 +501,10 @@ def _drop_dead_stores(out: list, ranges: list[tuple[int, int]], ind: str) -> Non
 
     ``ranges``: each instruction's lines in ``out`` (its side exits and its
     ``stop`` exit included), in order, the final instruction's not among
-    them (so a store is never dropped when only the block's end follows).
+    them (so a store is never dropped when only the block's end follows);
+    a range with a third item True is a fork, whose nested arms are other
+    paths: nothing in it is dropped, and only its lines before the first
+    nested one can make an earlier store dead.
     A store is dead when, after it, its own instruction neither mentions the
     name nor exits, and a following instruction assigns the name at its top
     level from a value that does not mention it before any line of the
@@ -521,8 +524,12 @@ def _drop_dead_stores(out: list, ranges: list[tuple[int, int]], ind: str) -> Non
     def blocks_it(line: str, name: str) -> bool:        # a read of the name, or an exit
         return line is not None and (_MENTIONS[name].search(line) is not None or "return" in line)
 
+    barriers = {k for k, span in enumerate(ranges) if len(span) > 2 and span[2]}
+    ranges = [span[:2] for span in ranges]
     for name in _DEAD_STORE_NAMES:
         for k, (begin, end) in enumerate(ranges):
+            if k in barriers:
+                continue
             last = None
             for i in range(begin, end):
                 if assigns(out[i], name) is not None:
@@ -530,9 +537,12 @@ def _drop_dead_stores(out: list, ranges: list[tuple[int, int]], ind: str) -> Non
             if last is None or any(blocks_it(out[i], name) for i in range(last + 1, end)):
                 continue
             dead = False
-            for begin_j, end_j in ranges[k + 1:]:
+            for j, (begin_j, end_j) in enumerate(ranges[k + 1:], k + 1):
                 verdict = None
                 for i in range(begin_j, end_j):
+                    if j in barriers and out[i] is not None and len(out[i]) - len(out[i].lstrip()) > top:
+                        verdict = False         # a fork's nested arms: stop here
+                        break
                     found = assigns(out[i], name)
                     if found is not None and not _MENTIONS[name].search(found[1]):
                         verdict = True
@@ -904,7 +914,7 @@ def _emit_path(out: list, steps: list[Step], ind: str, offset: int, k0: int, pre
             out.append(f"{inner}if stop < 0:")
             out += _exit(inner + "    ", ins.next, offset, k + 1, prefixes)
         if not last:
-            ranges.append((begin, len(out)))
+            ranges.append((begin, len(out), forked))
     if DROP_DEAD_STORES:
         _drop_dead_stores(out, ranges, ind)
 
