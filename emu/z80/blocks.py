@@ -8,9 +8,12 @@ block engine"; in short:
 
 * A *block* starts at an address and follows the code: straight-line
   instructions, jumps and calls to literal targets (JP nn, JR e, CALL nn,
-  RST), and conditional branches, calls, returns, DJNZ and repeating block
-  instructions, whose taken path is a *side exit* (the block returns with PC,
-  T-states and R for that path) while the untaken path goes on in the block.
+  RST), and conditional branches, calls, returns and DJNZ, whose taken path
+  it follows too as a nested path (a tree: block_instructions, Step) while
+  the tree has room, else it is a *side exit* (the block returns with PC,
+  T-states and R for that path) while the untaken path goes on in the block;
+  a RET whose return address a CALL on the path pushed goes on there,
+  guarded on the popped address.
   It ends at an instruction whose next PC is known only at run time (RET,
   JP (HL)...), one that may end the run (HALT, EI, RETN/RETI), a branch back
   to its own start (then it loops), an address already in it, or
