@@ -641,3 +641,209 @@ def test_instruction_pc_names_the_stepping_instruction(engine):
         cpu.step()
         seen.append(("step", cpu.instruction_pc))
     assert seen == [("step", 0x4200), ("step", 0x4202), ("out", 0x4205), ("step", 0x4205)]
+
+
+# ---------------------------------------------------------------------------
+# Blocks as trees: both arms of a branch followed, RET to a known caller
+# ---------------------------------------------------------------------------
+
+SUBS = ORG + 0x400          # subroutines, 40H bytes apart
+
+# straight-line pieces (no branch): ALU ops, loads, flag setters, stack, I/O,
+# an NMI, stores into code
+_plain = st.one_of(
+    st.builds(lambda r, n: bytes([0x06 | r << 3, n]), _reg, _byte),            # LD r,n
+    st.builds(lambda op: bytes([0x80 | op]), st.integers(0, 63)),              # ALU r / (HL)
+    st.builds(lambda op, n: bytes([0xC6 | op << 3, n]), st.integers(0, 7), _byte),   # ALU n
+    st.sampled_from([bytes([op]) for op in (0x37, 0x3F, 0x07, 0x0F, 0x17, 0x1F, 0x04, 0x0D,
+                                            0x23, 0x2B, 0xEB, 0xD9, 0x08, 0xC5, 0xC1, 0xF5, 0xF1)]),
+    st.builds(lambda n: bytes([0xD3, n]), _byte),                               # OUT (n),A
+    st.just(bytes([0xD3, 0x66])),                                               # OUT: an NMI
+    st.builds(lambda n: bytes([0xDB, n]), _byte),                               # IN A,(n)
+    st.builds(lambda off, v: bytes([0x3E, v, 0x32, (ORG + off) & 0xFF, (ORG + off) >> 8]),
+              st.integers(0, 0x60), _byte),                                     # a store into code
+    st.builds(lambda p, d, n: bytes([p, 0x36, d, n]), st.sampled_from([0xDD, 0xFD]), _byte, _byte),
+    st.just(bytes([0xED, 0x5F])),                                               # LD A,R
+)
+
+
+def _call(c, sub: int) -> bytes:
+    to = SUBS + 0x40 * sub
+    return bytes([0xCD if c is None else 0xC4 | c << 3, to & 0xFF, to >> 8])
+
+
+@st.composite
+def _piece(draw, base: int, depth: int) -> bytes:
+    """A piece of main code at ``base``: plain code, a call, a forward
+    branch over plain code (JR cc or JP cc: the arms join), or a loop whose
+    body is pieces (DJNZ, or two nested DEC/JR NZ loops)."""
+    kind = draw(st.sampled_from(["plain", "call", "jr", "jp"] + (["djnz", "nested"] if depth else [])))
+    if kind == "plain":
+        return draw(_plain)
+    if kind == "call":
+        return _call(draw(st.one_of(st.none(), st.integers(0, 7))), draw(st.integers(0, 5)))
+    if kind in ("jr", "jp"):
+        inner = b"".join(draw(st.lists(_plain, max_size=3)))
+        c = draw(st.integers(0, 3 if kind == "jr" else 7))
+        if kind == "jr":
+            return bytes([0x20 | c << 3, len(inner)]) + inner
+        to = base + 3 + len(inner)
+        return bytes([0xC2 | c << 3, to & 0xFF, to >> 8]) + inner
+    head = bytes([0x06, draw(st.integers(1, 6))]) if kind == "djnz" else \
+        bytes([0x0E, draw(st.integers(1, 4)), 0x1E, draw(st.integers(1, 4))])
+    body = draw(_code(base + len(head), depth - 1, 4))
+    if kind == "djnz":
+        return head + body + bytes([0x10, _rel(-len(body) - 2)])
+    # C outer, E inner: body ; DEC E ; JR NZ body ; DEC C ; JR NZ (back to LD E,n)
+    return head + body + bytes([0x1D, 0x20, _rel(-len(body) - 3), 0x0D, 0x20, _rel(-len(body) - 8)])
+
+
+@st.composite
+def _code(draw, base: int, depth: int, most: int) -> bytes:
+    out = b""
+    for _ in range(draw(st.integers(1, most))):
+        out += draw(_piece(base + len(out), depth))
+    return out
+
+
+def _sub_body(calls: bool):
+    """A subroutine: RET cc on the way, a tampered return address, nested calls."""
+    parts = [
+        _plain,
+        st.builds(lambda c: bytes([0xC0 | c << 3]), st.integers(0, 7)),     # RET cc
+        st.just(bytes([0xE1, 0x23, 0xE5])),             # POP HL ; INC HL ; PUSH HL: returns a byte on
+        st.builds(lambda n: bytes([0x21, n, ORG >> 8, 0xE3]), st.integers(0, 0x3F)),  # LD HL,nn ; EX (SP),HL
+        st.just(bytes([0xE1])),                         # POP HL: returns to the caller's caller
+        st.just(bytes([0xE5])),                         # PUSH HL: returns to HL
+    ]
+    if calls:     # subroutines 0-3 may call 4 and 5, which call nothing
+        parts += [st.builds(_call, st.one_of(st.none(), st.integers(0, 7)), st.integers(4, 5))]
+    return st.lists(st.one_of(*parts), max_size=5).map(lambda xs: b"".join(xs)[:0x3F] + bytes([0xC9]))
+
+
+def _tree_program(main: bytes, subs) -> bytes:
+    image = bytearray(0x400 + 0x40 * len(subs))
+    main = main[:0x3FF] + bytes([0x76])
+    image[:len(main)] = main
+    for i, sub in enumerate(subs):
+        image[0x400 + 0x40 * i:0x400 + 0x40 * i + len(sub)] = sub
+    return bytes(image)
+
+
+_tree_programs = st.builds(_tree_program, _code(ORG, 2, 10),
+                           st.tuples(*[_sub_body(i < 4) for i in range(6)]))
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(program=_tree_programs, events=_events, budget=st.integers(1, 60_000))
+def test_tree_blocks_match_closures(program, events, budget):
+    _assert_same(program, events, max(budget, events[-1][0] if events else 0))
+
+
+@pytest.mark.slow
+@settings(max_examples=1000, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(program=_tree_programs, events=_events, budget=st.integers(1, 60_000))
+def test_tree_blocks_match_closures_long(program, events, budget):
+    _assert_same(program, events, max(budget, events[-1][0] if events else 0))
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_loop_whose_body_forks_runs_as_one_block(engine):
+    # the DDA loop's shape: a conditional branch in a DJNZ loop, both arms
+    # joining before the DJNZ (Table 17's ST6 ... JR NC,ST8 ... ST10 DJNZ ST6)
+    program = bytes([
+        0x3E, 0x2D,              # 8000 LD A,2DH      (00101101B: carries 1,0,1,1,0,1)
+        0x06, 0x06,              # 8002 LD B,6
+        0x11, 0x00, 0x00,        # 8004 LD DE,0
+        0x0F,                    # 8007 RRCA
+        0x30, 0x03,              # 8008 JR NC,800DH
+        0x14,                    # 800A INC D
+        0x18, 0x01,              # 800B JR 800EH
+        0x1C,                    # 800D INC E
+        0x10, 0xF7,              # 800E DJNZ 8007H
+        0x76,                    # 8010 HALT
+    ])
+    memory = bytearray(0x10000)
+    memory[ORG:ORG + len(program)] = program
+    tree = blocks.block_instructions(memory, ORG + 7).tree
+    assert [s.ins.addr for s in tree] == [0x8007, 0x8008, 0x800A, 0x800B, 0x800E]
+    assert [s.ins.addr for s in tree[1].taken] == [0x800D, 0x800E]      # the taken arm, its DJNZ a copy
+    assert "while True:" in blocks.block_source(ORG + 7, blocks.block_instructions(memory, ORG + 7), True)
+    cpu, _bus = _machine(engine, program)
+    assert cpu.run(10_000) == "halt"
+    state = cpu.get_state()
+    assert (state["d"], state["e"], state["b"]) == (4, 2, 0)
+    # four passes with the carry (RRCA, JR NC not taken, INC D, JR), two without
+    # (RRCA, JR NC taken, INC E), DJNZ taken five times, then HALT
+    assert cpu.tstates == 7 + 7 + 10 + 4 * (4 + 7 + 4 + 12) + 2 * (4 + 12 + 4) + 5 * 13 + 8 + 4
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_return_to_a_tampered_address_leaves_the_block(engine):
+    # the block follows CALL into the subroutine and RET back to the caller
+    # behind a guard on the popped address: this callee returns a byte later
+    program = bytes([
+        0x3E, 0x00,              # 8000 LD A,0
+        0xCD, 0x08, 0x80,        # 8002 CALL 8008H
+        0x3C,                    # 8005 INC A        (skipped)
+        0x3C,                    # 8006 INC A
+        0x76,                    # 8007 HALT
+        0xE1,                    # 8008 POP HL
+        0x23,                    # 8009 INC HL
+        0xE5,                    # 800A PUSH HL
+        0xC9,                    # 800B RET          (to 8006H)
+    ])
+    memory = bytearray(0x10000)
+    memory[ORG:ORG + len(program)] = program
+    tree = blocks.block_instructions(memory, ORG).tree
+    assert tree[5].ins.mnemonic == "RET" and tree[5].ret_to == 0x8005
+    assert "if pc != 32773" in blocks.block_source(ORG, blocks.block_instructions(memory, ORG), True)
+    cpu, _bus = _machine(engine, program)
+    assert cpu.run(10_000) == "halt"
+    state = cpu.get_state()
+    assert (state["a"], state["pc"], state["sp"]) == (1, 0x8008, STACK)
+    assert cpu.tstates == 7 + 17 + 10 + 6 + 11 + 10 + 4 + 4
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_conditional_call_and_return_in_a_loop(engine):
+    # ZEXDOC's shape: CALL C in a loop, to a subroutine with a forward JP NZ
+    # and RET Z / RET; the block that starts at the CALL's continuation
+    # follows the loop's JP NZ round, into the call and back, and loops
+    program = bytes([
+        0x06, 0x08,              # 8000 LD B,8
+        0x3E, 0xA5,              # 8002 LD A,A5H      (RRCA carries 1,0,1,0,0,1,0,1: four calls)
+        0x0E, 0x00,              # 8004 LD C,0
+        0x11, 0x00, 0x00,        # 8006 LD DE,0
+        0x0F,                    # 8009 RRCA
+        0xF5,                    # 800A PUSH AF
+        0xDC, 0x15, 0x80,        # 800B CALL C,8015H
+        0xF1,                    # 800E POP AF
+        0x05,                    # 800F DEC B
+        0xC2, 0x09, 0x80,        # 8010 JP NZ,8009H
+        0x76,                    # 8013 HALT
+        0x00,                    # 8014 NOP
+        0x0C,                    # 8015 INC C
+        0x79,                    # 8016 LD A,C
+        0xE6, 0x02,              # 8017 AND 2
+        0xC2, 0x1D, 0x80,        # 8019 JP NZ,801DH
+        0x13,                    # 801C INC DE        (flags kept for RET Z)
+        0xC8,                    # 801D RET Z
+        0x0C,                    # 801E INC C
+        0xC9,                    # 801F RET
+    ])
+    memory = bytearray(0x10000)
+    memory[ORG:ORG + len(program)] = program
+    after_call = ORG + 0x0E
+    tree = blocks.block_instructions(memory, after_call).tree
+    assert tree[2].ins.addr == 0x8010 and tree[2].taken is not None     # JP NZ,8009H: followed
+    source = blocks.block_source(after_call, blocks.block_instructions(memory, after_call), True)
+    assert "while True:" in source and f"if pc != {after_call}" in source
+    cpu, _bus = _machine(engine, program)
+    assert cpu.run(100_000) == "halt"
+    # calls with C = 0, 1, 3, 4: C&2 after INC C is 0 (RET Z taken, INC DE),
+    # 2 (JP NZ taken, RET Z not, INC C), 0, 0
+    state = cpu.get_state()
+    assert (state["c"], state["d"] << 8 | state["e"]) == (5, 3)
+    assert state["pc"] == 0x8014 and state["sp"] == STACK
+    assert state["b"] == 0
