@@ -418,8 +418,9 @@ def _needs_pc_preamble(text: str) -> bool:
                for i, line in enumerate(lines))
 
 
-def _exit(indent: str, pc: int, tstates: int, count: int, prefixes: int = 0) -> list[str]:
-    lines = [f"{indent}pc = {pc}"]
+def _exit(indent: str, pc: int | None, tstates: int, count: int, prefixes: int = 0) -> list[str]:
+    """The lines of an exit to PC = ``pc`` (None: PC is already set)."""
+    lines = [] if pc is None else [f"{indent}pc = {pc}"]
     if tstates:
         lines.append(f"{indent}t += {tstates}")
     lines.append(f"{indent}r += {count}")
@@ -816,7 +817,7 @@ def _emit_instruction(out: list, step: Step | None, ins: Instruction, ind: str, 
                     if any(_CALLOUT.search(x) for x in out[first:] if x is not None):
                         test += " or stop < 0"
                     out.append(f"{ind}if {test}:")
-                    out += _exit_here(ind + "    ", None, offset + int(m[2]), k + 1, prefixes)
+                    out += _exit(ind + "    ", None, offset + int(m[2]), k + 1, prefixes)
                 continue
             if ins.kind != "branch":
                 continue
@@ -828,7 +829,7 @@ def _emit_instruction(out: list, step: Step | None, ins: Instruction, ind: str, 
                 if taken[1] == "ret":
                     test = f"pc != {step.ret_to}" + (" or stop < 0" if callout else "")
                     out.append(f"{here}if {test}:")
-                    out += _exit_here(here + "    ", None, to, k + 1, prefixes)
+                    out += _exit(here + "    ", None, to, k + 1, prefixes)
                 else:
                     # PC is set at the path's exits: drop its store on the way in
                     for j in range(len(out) - 1, begin - 1, -1):
@@ -849,7 +850,7 @@ def _emit_instruction(out: list, step: Step | None, ins: Instruction, ind: str, 
                 continue
             if _pc_before(lines, i) is None:
                 out.append(f"{here}pc = {ins.term_base}")
-            out += _exit_here(here, None, offset + int(m[2]), k + 1, prefixes)
+            out += _exit(here, None, offset + int(m[2]), k + 1, prefixes)
 
 
 def _back_edge(indent: str, start: int, tstates: int, count: int, prefixes: int, loop: bool,
@@ -862,17 +863,6 @@ def _back_edge(indent: str, start: int, tstates: int, count: int, prefixes: int,
         lines.append(f"{indent}r_extra += {prefixes}")
     return lines + [f"{indent}if t + {pre_max} < stop:", f"{indent}    continue",
                     f"{indent}pc = {start}", f"{indent}return"]
-
-
-def _exit_here(indent: str, pc, tstates: int, count: int, prefixes: int) -> list[str]:
-    """An exit whose PC is already set (pc None) or a literal."""
-    lines = [] if pc is None else [f"{indent}pc = {pc}"]
-    lines.append(f"{indent}t += {tstates}")
-    lines.append(f"{indent}r += {count}")
-    if prefixes:
-        lines.append(f"{indent}r_extra += {prefixes}")
-    lines.append(f"{indent}return")
-    return lines
 
 
 def _emit_path(out: list, steps: list[Step], ind: str, offset: int, k0: int, prefixes: int,
