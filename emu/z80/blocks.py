@@ -580,6 +580,46 @@ def _drop_dead_stores(out: list, ranges: list[tuple[int, int]], ind: str) -> Non
                 out[last] = None
 
 
+_Q_STORE = re.compile(r"q_at = (?:\(r \+ \d+\)|r)")
+_Q_MENTION = re.compile(r"(?<![\w.])q_at\b")
+_EXITS = re.compile(r"(?<![\w.])(?:return|continue)\b")
+
+
+def _drop_unseen_q(out: list, ranges: list[tuple], ind: str) -> None:
+    """Remove the Q marker's store of each instruction whose successor on
+    the path neither reads Q nor leaves the block first.
+
+    Q is F only directly after an instruction that wrote the flags
+    (``q_at == r - 1``: SCF and CCF read it, a lone DD/FD prefix passes it
+    on), so a store is seen only by the next instruction or by whoever
+    runs after an exit that comes before the next instruction.  Once the
+    next instruction has run, r has passed it and an older q_at can never
+    equal r - 1 again (r only grows), so the stale value left in the cell
+    reads as Q = 0, as it should.  ``ranges`` as for _drop_dead_stores: the
+    last of them is followed by the path's last instruction, so everything
+    after it is checked; a fork's range is left alone."""
+    top = len(ind)
+    for k, span in enumerate(ranges):
+        begin, end = span[0], span[1]
+        if len(span) > 2 and span[2]:
+            continue
+        store = None
+        for i in range(begin, end):
+            line = out[i]
+            if line is not None and len(line) - len(line.lstrip()) == top and _Q_STORE.fullmatch(line[top:]):
+                store = i
+        if store is None:
+            continue
+        after = out[store + 1:end]
+        following = out[ranges[k + 1][0]:ranges[k + 1][1]] if k + 1 < len(ranges) else out[end:]
+        if any(line is not None and (_EXITS.search(line) or _Q_MENTION.search(line)) for line in after):
+            continue
+        if any(line is not None and _Q_MENTION.search(line) and not _Q_STORE.fullmatch(line.strip())
+               for line in following):
+            continue
+        out[store] = None
+
+
 def _callouts_only_before_exits(out: list, begin: int, ind: str) -> bool:
     """True if every call out of the CPU in the instruction's lines is on a
     nested path that leaves the block (a taken CALL cc pushes, then exits):
@@ -777,7 +817,8 @@ def block_source(start: int, instrs, loop_allowed: bool) -> str:
         out.append("while True:")
         ind = "    "
     _emit_path(out, tree, ind, 0, 0, 0, start, loop, pre_max)
-    return "\n".join(line for line in out if line is not None)
+    source = "\n".join(line for line in out if line is not None)
+    return _virtual_sp(source) if VIRTUAL_SP else source
 
 
 def _arm_lines(out: list, here: str) -> int:
@@ -921,6 +962,7 @@ def _emit_path(out: list, steps: list[Step], ind: str, offset: int, k0: int, pre
         if not last:
             ranges.append((begin, len(out), forked))
     if DROP_DEAD_STORES:
+        _drop_unseen_q(out, ranges, ind)
         _drop_dead_stores(out, ranges, ind)
 
 
@@ -985,6 +1027,142 @@ def _emit_final(out: list, last: Instruction, ind: str, pre_total: int, n: int, 
             else:
                 out.append(f"{here}t += {out_t}")
             out.append(f"{here}return")
+
+
+# ---------------------------------------------------------------------------
+# SP as an offset: a path's PUSH/POP/CALL/RET move SP only in the compiler
+# ---------------------------------------------------------------------------
+
+#: SP kept as the SP cell plus an offset known at compile time along each
+#: path, written back only where something can see it (_virtual_sp).
+VIRTUAL_SP = True
+
+_SP_STEP = re.compile(r"sp = \(sp (?P<op>[+-]) (?P<n>\d+)\) & 0xFFFF")
+_SP_ASSIGNED = re.compile(r"^(?:[A-Za-z_]\w* = )*sp = ")
+_SP_SUB_MASKED = re.compile(r"\[\(sp (?P<op>[+-]) (?P<n>\d+)\) & 0xFFFF\]")
+_SP_SUB_PLAIN = re.compile(r"\[sp (?P<op>[+-]) (?P<n>\d+)\]")
+_SP_SUB = re.compile(r"\[sp\]")
+_SP_MASKED = re.compile(r"\(sp (?P<op>[+-]) (?P<n>\d+)\) & 0xFFFF")
+_SP_BARE = re.compile(r"(?<![\w.])sp(?!\w)")
+_EXIT_LINE = re.compile(r"(?:return\b.*|continue)")
+
+
+def _sp_index(j: int) -> str:
+    """The subscript for memory at SP + j where the SP cell is in 0..FFFFH
+    and j is a small offset: a negative index wraps as the address does
+    (the 64K arrays index from the end), so only j > 0 needs the mask."""
+    if j < 0:
+        return f"SP_ - {-j}"
+    return "SP_" if j == 0 else f"(SP_ + {j}) & 0xFFFF"
+
+
+def _sp_at(text: str, k: int) -> str:
+    """``text`` reading SP where SP is the cell plus ``k``."""
+    if k == 0:
+        return text
+
+    def signed(m) -> int:
+        return k + (int(m["n"]) if m["op"] == "+" else -int(m["n"]))
+    text = _SP_SUB_MASKED.sub(lambda m: f"[{_sp_index(signed(m))}]", text)
+    text = _SP_SUB_PLAIN.sub(lambda m: f"[{_sp_index(signed(m))}]", text)
+    text = _SP_SUB.sub(f"[{_sp_index(k)}]", text)
+    text = _SP_MASKED.sub(lambda m: "SP_" if signed(m) == 0 else
+                          f"(SP_ {'+' if signed(m) > 0 else '-'} {abs(signed(m))}) & 0xFFFF", text)
+    text = _SP_BARE.sub(f"((SP_ {'+' if k > 0 else '-'} {abs(k)}) & 0xFFFF)", text)
+    return text.replace("SP_", "sp")
+
+
+def _sp_write_back(indent: str, k: int) -> str:
+    return f"{indent}sp = (sp {'+' if k > 0 else '-'} {abs(k)}) & 0xFFFF"
+
+
+class _NoVirtualSp(Exception):
+    """A block whose SP use _virtual_sp does not follow: kept as it was."""
+
+
+def _virtual_sp(source: str) -> str:
+    """The block with SP held as the cell plus a per-path compile-time
+    offset: ``sp = (sp - 2) & 0xFFFF`` of a PUSH or CALL and ``+ 2`` of a
+    POP or RET change the offset instead of the cell, and SP reads use it
+    (``memory[sp - 3]``).  The cell is brought up to date (written back)
+    before every exit, every pass's ``continue``, and every line that calls
+    out of the CPU, so the bus, devices and the debugger always see the
+    true SP; a nested body that falls through with another offset writes
+    the difference back at its end.  Exact as the plain form: the cell
+    stays in 0..FFFFH, so an index SP + j with j < 0 wraps as the address
+    does (the 64K arrays count from the end), and j > 0 keeps its mask."""
+    lines = source.split("\n")
+    try:
+        out, _k, _ends = _sp_body(lines, 0, len(lines), 0)
+    except _NoVirtualSp:
+        return source
+    return "\n".join(out)
+
+
+def _sp_body(lines: list[str], begin: int, end: int, k: int):
+    """lines[begin:end], one indentation level, with SP = cell + ``k`` on
+    entry: (new lines, offset at the end, whether they end in an exit)."""
+    out: list[str] = []
+    ends = False
+    i = begin
+    while i < end:
+        line = lines[i]
+        indent = line[: len(line) - len(line.lstrip())]
+        text = line.strip()
+        j = i + 1
+        while j < end and (not lines[j].strip() or
+                           len(lines[j]) - len(lines[j].lstrip()) > len(indent)):
+            j += 1
+        if j > i + 1:                       # a compound statement and its body
+            if not text.endswith(":"):
+                raise _NoVirtualSp(line)
+            if text.startswith("while"):
+                if k:
+                    out.append(_sp_write_back(indent, k))
+                    k = 0
+            out.append(indent + _sp_at(text, k))
+            body, kb, body_ends = _sp_body(lines, i + 1, j, k)
+            if not body_ends and kb != k:
+                inner = lines[i + 1][: len(lines[i + 1]) - len(lines[i + 1].lstrip())]
+                body.append(_sp_write_back(inner, kb - k))
+            out += body
+            ends = False
+            i = j
+            continue
+        i = j
+        ends = False
+        one_line = re.match(r"(?P<head>(?:if|elif|else|while)\b[^:]*:) (?P<body>.+)", text)
+        if one_line:
+            body = one_line["body"]
+            if _SP_ASSIGNED.match(body) or _EXIT_LINE.fullmatch(body) or _SP_STEP.fullmatch(body):
+                raise _NoVirtualSp(line)
+            if _CALLOUT.search(body) and k:
+                # the call needs the true SP: the body on lines of its own
+                out += [indent + _sp_at(one_line["head"], k), _sp_write_back(indent + "    ", k),
+                        indent + "    " + body, _sp_write_back(indent + "    ", -k)]
+            else:
+                out.append(indent + _sp_at(text, k))
+            continue
+        if _EXIT_LINE.fullmatch(text):
+            if k:
+                out.append(_sp_write_back(indent, k))
+            out.append(line)
+            ends = True
+            continue
+        step = _SP_STEP.fullmatch(text)
+        if step:
+            k += int(step["n"]) if step["op"] == "+" else -int(step["n"])
+            continue
+        if _CALLOUT.search(text) and k:
+            out.append(_sp_write_back(indent, k))
+            k = 0
+        assigned = _SP_ASSIGNED.match(text)
+        if assigned:
+            out.append(indent + text[:assigned.end()] + _sp_at(text[assigned.end():], k))
+            k = 0
+            continue
+        out.append(indent + _sp_at(text, k))
+    return out, k, ends
 
 
 # Every closure cell of the core a block may use.

@@ -40,20 +40,20 @@ class _NmiBus(FlatBus):
             self.cpu.nmi()
 
 
-def _machine(engine: str, program: bytes, org: int = ORG):
+def _machine(engine: str, program: bytes, org: int = ORG, sp: int = STACK):
     bus = _NmiBus(io_read=_io_read)
     bus.memory[org:org + len(program)] = program
     # IM 1 handler: EI; RET.  NMI handler: RETN.
     bus.memory[0x38:0x3A] = bytes([0xFB, 0xC9])
     bus.memory[0x66:0x68] = bytes([0xED, 0x45])
     cpu = bus.cpu = Z80(bus, engine=engine)
-    cpu.set_state({"pc": org, "sp": STACK, "im": 1})
+    cpu.set_state({"pc": org, "sp": sp, "im": 1})
     return cpu, bus
 
 
-def _play(engine: str, program: bytes, events, budget: int):
+def _play(engine: str, program: bytes, events, budget: int, sp: int = STACK):
     """Run ``program`` through ``events`` [(tstate, action)], then to ``budget``."""
-    cpu, bus = _machine(engine, program)
+    cpu, bus = _machine(engine, program, sp=sp)
     log = []
     for when, action in events:
         if action == "step":
@@ -73,8 +73,8 @@ def _play(engine: str, program: bytes, events, budget: int):
     return cpu.get_state(), bytes(bus.memory), bus.io_writes, bus.io_reads, log
 
 
-def _assert_same(program, events, budget):
-    results = {engine: _play(engine, program, events, budget) for engine in ENGINES}
+def _assert_same(program, events, budget, sp=STACK):
+    results = {engine: _play(engine, program, events, budget, sp) for engine in ENGINES}
     closures, block = results["closures"], results["blocks"]
     for name, a, b in zip(("state", "memory", "io writes", "io reads", "runs"), closures, block):
         if name == "memory" and a != b:
@@ -139,22 +139,25 @@ def _snippets():
 
 
 _programs = st.lists(_snippets(), min_size=1, max_size=30).map(b"".join)
+# The stack: the usual one, or where a push or pop wraps round 0000H/FFFFH
+# (the block engine keeps SP as the cell plus an offset; see _virtual_sp).
+_stacks = st.sampled_from([STACK, STACK, 0x0000, 0x0001, 0x0002, 0x0003, 0xFFFF, 0xFFFE, 0xFFFD, 0xFFFA])
 _events = st.lists(st.tuples(st.integers(0, 30_000),
                              st.sampled_from(["int", "int off", "nmi", "step", "run", "poke"])),
                    max_size=8).map(sorted)
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(program=_programs, events=_events, budget=st.integers(1, 40_000))
-def test_blocks_match_closures(program, events, budget):
-    _assert_same(program, events, max(budget, events[-1][0] if events else 0))
+@given(program=_programs, events=_events, budget=st.integers(1, 40_000), sp=_stacks)
+def test_blocks_match_closures(program, events, budget, sp):
+    _assert_same(program, events, max(budget, events[-1][0] if events else 0), sp)
 
 
 @pytest.mark.slow
 @settings(max_examples=1500, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(program=_programs, events=_events, budget=st.integers(1, 40_000))
-def test_blocks_match_closures_long(program, events, budget):
-    _assert_same(program, events, max(budget, events[-1][0] if events else 0))
+@given(program=_programs, events=_events, budget=st.integers(1, 40_000), sp=_stacks)
+def test_blocks_match_closures_long(program, events, budget, sp):
+    _assert_same(program, events, max(budget, events[-1][0] if events else 0), sp)
 
 
 # ---------------------------------------------------------------------------
@@ -239,6 +242,71 @@ def test_a_push_with_one_byte_into_code(engine, sp, hl):
         cache = cpu._core["block_stats"].__self__
         direct = cache.direct
         assert cache.direct2 == bytes(direct[x] & direct[x + 1] for x in range(0x10000))
+
+
+class _SpBus(FlatBus):
+    """Records the CPU's SP at every port access: a device that looks at
+    the CPU in the middle of a block must see the true SP."""
+
+    cpu = None
+
+    def __init__(self):
+        super().__init__()
+        self.seen = []
+
+    def io_read(self, port: int, tstate: int) -> int:
+        self.seen.append(("in", port & 0xFF, self.cpu.get_state()["sp"]))
+        return 0
+
+    def io_write(self, port: int, value: int, tstate: int) -> None:
+        self.seen.append(("out", port & 0xFF, self.cpu.get_state()["sp"]))
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_port_access_sees_the_true_sp_across_the_wrap(engine):
+    program = bytes([
+        0x31, 0x02, 0x00,        # 8000 LD SP,0002H
+        0xC5,                    # 8003 PUSH BC       SP 0000H
+        0xCD, 0x0C, 0x80,        # 8004 CALL 800CH    SP FFFEH
+        0xD1,                    # 8007 POP DE        SP 0002H
+        0xDB, 0x02,              # 8008 IN A,(2)
+        0x76,                    # 800A HALT
+        0x00,                    # 800B
+        0xE5,                    # 800C PUSH HL       SP FFFCH
+        0xDB, 0x01,              # 800D IN A,(1)
+        0xD3, 0x03,              # 800F OUT (3),A
+        0xE1,                    # 8011 POP HL        SP FFFEH
+        0xC9,                    # 8012 RET           SP 0000H
+    ])
+    bus = _SpBus()
+    bus.memory[ORG:ORG + len(program)] = program
+    cpu = bus.cpu = Z80(bus, engine=engine)
+    cpu.set_state({"pc": ORG, "sp": 0xF000, "b": 0x12, "c": 0x34, "h": 0x56, "l": 0x78})
+    cpu.run(1000)
+    assert bus.seen == [("in", 1, 0xFFFC), ("out", 3, 0xFFFC), ("in", 2, 0x0002)]
+    state = cpu.get_state()
+    assert (state["sp"], state["d"], state["e"], state["pc"]) == (0x0002, 0x12, 0x34, 0x800B)
+    # what went onto the stack, wrapped round: BC at 0000H/0001H, the return
+    # address at FFFEH/FFFFH, HL at FFFCH/FFFDH
+    assert bus.memory[0x0000:0x0002] == bytes([0x34, 0x12])
+    assert bus.memory[0xFFFC:0x10000] == bytes([0x78, 0x56, 0x07, 0x80])
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_pops_and_a_return_that_wrap_round_ffffh(engine):
+    # three POPs from FFFCH: the third reads 0000H/0001H; then RET from 0002H
+    bus = FlatBus()
+    program = bytes([0xC1, 0xD1, 0xE1, 0xC9])     # POP BC ; POP DE ; POP HL ; RET
+    bus.memory[ORG:ORG + len(program)] = program
+    bus.memory[0xFFFC:0x10000] = bytes([0x01, 0x02, 0x03, 0x04])
+    bus.memory[0x0000:0x0004] = bytes([0x05, 0x06, 0x0C, 0x80])    # ... and 800CH to return to
+    bus.memory[0x800C] = 0x76                                        # HALT
+    cpu = Z80(bus, engine=engine)
+    cpu.set_state({"pc": ORG, "sp": 0xFFFC})
+    cpu.run(100)
+    state = cpu.get_state()
+    assert [state[x] for x in ("b", "c", "d", "e", "h", "l")] == [0x02, 0x01, 0x04, 0x03, 0x06, 0x05]
+    assert (state["sp"], state["pc"], state["halted"]) == (0x0004, 0x800D, True)
 
 
 @pytest.mark.parametrize("engine", ENGINES)
@@ -735,16 +803,16 @@ _tree_programs = st.builds(_tree_program, _code(ORG, 2, 10),
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(program=_tree_programs, events=_events, budget=st.integers(1, 60_000))
-def test_tree_blocks_match_closures(program, events, budget):
-    _assert_same(program, events, max(budget, events[-1][0] if events else 0))
+@given(program=_tree_programs, events=_events, budget=st.integers(1, 60_000), sp=_stacks)
+def test_tree_blocks_match_closures(program, events, budget, sp):
+    _assert_same(program, events, max(budget, events[-1][0] if events else 0), sp)
 
 
 @pytest.mark.slow
 @settings(max_examples=1000, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(program=_tree_programs, events=_events, budget=st.integers(1, 60_000))
-def test_tree_blocks_match_closures_long(program, events, budget):
-    _assert_same(program, events, max(budget, events[-1][0] if events else 0))
+@given(program=_tree_programs, events=_events, budget=st.integers(1, 60_000), sp=_stacks)
+def test_tree_blocks_match_closures_long(program, events, budget, sp):
+    _assert_same(program, events, max(budget, events[-1][0] if events else 0), sp)
 
 
 @pytest.mark.parametrize("engine", ENGINES)
