@@ -818,7 +818,9 @@ def block_source(start: int, instrs, loop_allowed: bool) -> str:
         ind = "    "
     _emit_path(out, tree, ind, 0, 0, 0, start, loop, pre_max)
     source = "\n".join(line for line in out if line is not None)
-    return _virtual_sp(source) if VIRTUAL_SP else source
+    if VIRTUAL_SP:
+        source = _virtual_sp(source)
+    return _known_pairs(source) if KNOWN_PAIRS else source
 
 
 def _arm_lines(out: list, here: str) -> int:
@@ -1163,6 +1165,132 @@ def _sp_body(lines: list[str], begin: int, end: int, k: int):
             continue
         out.append(indent + _sp_at(text, k))
     return out, k, ends
+
+
+# ---------------------------------------------------------------------------
+# Register pairs known along a path
+# ---------------------------------------------------------------------------
+
+#: Pairs whose registers a path set to literals folded into one literal, and
+#: an effective address the path already holds not computed again (_known_pairs).
+KNOWN_PAIRS = True
+
+_PAIR_OF = {"b": "c", "d": "e", "h": "l"}
+_PAIR_TEXT = re.compile(r"(?P<hi>[bdh]) << 8 \| (?P<lo>[cel])")
+_PAIR_PAREN = re.compile(r"\((?P<hi>[bdh]) << 8 \| (?P<lo>[cel])\)")
+_ASSIGNED_ANYWHERE = re.compile(r"(?<![\w.\]])([A-Za-z_]\w*(?:, [A-Za-z_]\w*)*) (?:[-+&|^]|<<|>>)?=(?!=)")
+_PLAIN_ASSIGNMENT = re.compile(r"(?P<targets>(?:[A-Za-z_]\w*(?:, [A-Za-z_]\w*)* = )+)(?P<value>[^=]+|.*\S)")
+_COMPOUND = re.compile(r"(?:if|elif|else|while)\b")
+_LITERAL = re.compile(r"\d+")
+_REGISTERS = frozenset("abcdehl")
+
+
+def _assigned(text: str) -> set:
+    """Every name ``text`` assigns (at any depth, augmented assignments too)."""
+    names = set()
+    for m in _ASSIGNED_ANYWHERE.finditer(text):
+        names.update(m[1].split(", "))
+    return names
+
+
+class _Facts:
+    """What a path knows at a line: registers holding literals, and the
+    text of the value EA holds (while neither EA nor a register in it is
+    assigned)."""
+
+    def __init__(self, known=None, ea=None):
+        self.known = dict(known or {})
+        self.ea = ea
+
+    def copy(self):
+        return _Facts(self.known, self.ea)
+
+    def forget(self, names) -> None:
+        for name in names:
+            self.known.pop(name, None)
+            if self.ea is not None and (name == "ea" or re.search(rf"(?<!\w){name}(?!\w)", self.ea)):
+                self.ea = None
+
+    def fold(self, text: str, whole: bool = False) -> str:
+        def value(m):
+            hi, lo = m["hi"], m["lo"]
+            if _PAIR_OF[hi] == lo and hi in self.known and lo in self.known:
+                return str(self.known[hi] << 8 | self.known[lo])
+            return m[0]
+        return (_PAIR_TEXT if whole else _PAIR_PAREN).sub(value, text)
+
+
+def _known_pairs(source: str) -> str:
+    """The block with ``(h << 8 | l)`` (BC, DE too; also ``h << 8 | l`` as a
+    whole assigned value) replaced by its value where the path set both
+    registers to literals before (LD HL,nn; LD H,n; EX DE,HL carries them),
+    and a line ``ea = v`` dropped where EA already holds v on the path.
+    A fact is forgotten at every assignment to its names, at any depth of
+    a nested statement; nothing is known at the top of a loop; every fact
+    is forgotten at a call out of the CPU."""
+    lines = source.split("\n")
+    return "\n".join(_pairs_body(lines, 0, len(lines), _Facts())[0])
+
+
+def _pairs_body(lines: list[str], begin: int, end: int, facts: _Facts):
+    out: list[str] = []
+    facts = facts.copy()
+    i = begin
+    while i < end:
+        line = lines[i]
+        indent = line[: len(line) - len(line.lstrip())]
+        text = line.strip()
+        j = i + 1
+        while j < end and (not lines[j].strip() or
+                           len(lines[j]) - len(lines[j].lstrip()) > len(indent)):
+            j += 1
+        if j > i + 1:                       # a compound statement and its body
+            whole = "\n".join(lines[i:j])
+            if _CALLOUT.search(text):
+                facts = _Facts()
+            out.append(indent + facts.fold(text))
+            inner = _Facts() if text.startswith("while") else facts
+            out += _pairs_body(lines, i + 1, j, inner)[0]
+            facts.forget(_assigned(whole))
+            if _CALLOUT.search(whole):
+                facts = _Facts()
+            i = j
+            continue
+        i = j
+        if _CALLOUT.search(text):
+            out.append(line)
+            facts = _Facts()
+            continue
+        m = _PLAIN_ASSIGNMENT.fullmatch(text)
+        if m is None or _COMPOUND.match(text):
+            out.append(indent + facts.fold(text))
+            facts.forget(_assigned(text))
+            continue
+        targets = m["targets"].split(" = ")[:-1]
+        value = m["value"]
+        value = facts.fold(value, whole=_PAIR_TEXT.fullmatch(value) is not None)
+        if targets == ["ea"] and facts.ea == value:
+            continue                        # EA holds it already
+        out.append(indent + " = ".join(targets) + " = " + value)
+        before = dict(facts.known)
+        facts.forget(_assigned(text))
+        names = [t.split(", ") for t in targets]
+        values = value.split(", ")
+        if len(names) == 1 and len(names[0]) == len(values) > 1:
+            # d, e, h, l = h, l, d, e (EX DE,HL): what is known goes along
+            for name, v in zip(names[0], values):
+                v = v.strip()
+                literal = before.get(v) if v in _REGISTERS else int(v) if _LITERAL.fullmatch(v) else None
+                if name in _REGISTERS and literal is not None:
+                    facts.known[name] = literal
+        elif _LITERAL.fullmatch(value):
+            for group in names:
+                for name in group:
+                    if name in _REGISTERS and len(group) == 1:
+                        facts.known[name] = int(value)
+        if targets == ["ea"] and (_LITERAL.fullmatch(value) or _PAIR_TEXT.fullmatch(value)):
+            facts.ea = value
+    return out, facts
 
 
 # Every closure cell of the core a block may use.

@@ -310,6 +310,46 @@ def test_pops_and_a_return_that_wrap_round_ffffh(engine):
 
 
 @pytest.mark.parametrize("engine", ENGINES)
+def test_register_pairs_set_on_the_path_then_changed(engine):
+    # the block engine folds (h << 8 | l) where the path set H and L to
+    # literals, and reuses EA; each change to H, L, D or E must be seen
+    # (B is loaded twice: from 9000H, then from 9011H)
+    program = bytes([
+        0x21, 0x00, 0x90,        # 8000 LD HL,9000H
+        0x7E,                    # 8003 LD A,(HL)      (9000H)
+        0xEB,                    # 8004 EX DE,HL       DE 9000H, HL 9155H
+        0x1A,                    # 8005 LD A,(DE)      (9000H)
+        0x47,                    # 8006 LD B,A
+        0x2E, 0x05,              # 8007 LD L,05H       HL 9105H
+        0x4E,                    # 8009 LD C,(HL)      (9105H)
+        0x24,                    # 800A INC H          HL 9205H
+        0x7E,                    # 800B LD A,(HL)      (9205H)
+        0x2C,                    # 800C INC L          HL 9206H
+        0x56,                    # 800D LD D,(HL)      (9206H)
+        0x21, 0xFF, 0x90,        # 800E LD HL,90FFH
+        0x23,                    # 8011 INC HL         HL 9100H: L wraps, H carries
+        0x5E,                    # 8012 LD E,(HL)      (9100H)
+        0x21, 0x10, 0x90,        # 8013 LD HL,9010H
+        0x23,                    # 8016 INC HL         HL 9011H: L alone changes
+        0x46,                    # 8017 LD B,(HL)      (9011H)
+        0x76,                    # 8018 HALT
+    ])
+    bus = FlatBus()
+    bus.memory[ORG:ORG + len(program)] = program
+
+    def byte(addr):
+        return (addr * 7 ^ addr >> 8) & 0xFF
+    for addr in range(0x9000, 0x9300):
+        bus.memory[addr] = byte(addr)
+    cpu = Z80(bus, engine=engine)
+    cpu.set_state({"pc": ORG, "sp": STACK, "d": 0x91, "e": 0x55})
+    cpu.run(1000)
+    state = cpu.get_state()
+    assert [state[x] for x in ("a", "b", "c", "d", "e", "h", "l")] == [
+        byte(0x9205), byte(0x9011), byte(0x9105), byte(0x9206), byte(0x9100), 0x90, 0x11]
+
+
+@pytest.mark.parametrize("engine", ENGINES)
 def test_a_loop_that_rewrites_its_own_body(engine):
     # each pass increments the immediate operand of its own ADD A,n
     program = bytes([
