@@ -64,13 +64,17 @@ from emu.z80 import cpu as _cpu
 
 #: A block ends after this many instructions (longer straight-line code is
 #: split into consecutive blocks).
-MAX_BLOCK_INSTRUCTIONS = 48
+MAX_BLOCK_INSTRUCTIONS = 64
 #: A block's tree holds at most this many instructions in all (a tail that
 #: both arms of a branch share counts once per arm); past it, taken
 #: branches are side exits.
 MAX_TREE_INSTRUCTIONS = 96
 #: Taken branches followed on one path of a block.
 MAX_FORKS = 4
+#: Taken branches back into a path (an inner loop's back edge, as the CRC
+#: routine's JP NZ,CRCLP in ZEXDOC) followed on one path: the loop's next
+#: pass is unrolled into the tree.  Each counts as a fork too.
+MAX_UNROLLS = 3
 #: Compiled blocks kept per CPU; reaching it flushes the CPU's cache.
 MAX_LIVE_BLOCKS = 8192
 #: Code objects kept module-wide (shared by every CPU), oldest evicted first.
@@ -1343,7 +1347,7 @@ def block_instructions(memory, pc: int, volatile=lambda ins: False,
     block = Block()
     budget = [MAX_TREE_INSTRUCTIONS]
 
-    def path(addr: int, on_path: set, forks: int, rets: tuple, length: int) -> list[Step]:
+    def path(addr: int, on_path: set, forks: int, rets: tuple, length: int, unrolls: int = 0) -> list[Step]:
         steps: list[Step] = []
         while length < MAX_BLOCK_INSTRUCTIONS and budget[0] > 0:
             ins = decode(memory, addr, read_hooks)
@@ -1377,17 +1381,22 @@ def block_instructions(memory, pc: int, volatile=lambda ins: False,
                     and (ins.next not in on_path or ins.next == pc)):
                 taken = _taken_return(ins)
                 to = None
+                unrolled = False
                 if taken is not None and taken[1] == "ret":
                     if rets and (rets[-1] not in on_path or rets[-1] == pc):
                         to = rets[-1]
                 elif taken is not None and taken[1] not in on_path:
                     to = taken[1]
+                elif taken is not None and taken[1] != pc and unrolls < MAX_UNROLLS:
+                    to = taken[1]           # an inner loop: its next pass, on a path of its own
+                    unrolled = True
                 if to is not None:
                     pushed = _return_address(ins)
                     arm_rets = (rets[:-1] if taken[1] == "ret" else
                                 rets + (pushed,) if pushed is not None else rets)
                     budget[0] -= 1              # room for the untaken path's next instruction
-                    arm = [] if to == pc else path(to, set(on_path), forks + 1, arm_rets, length)
+                    arm = [] if to == pc else path(to, set() if unrolled else set(on_path), forks + 1,
+                                                   arm_rets, length, unrolls + unrolled)
                     budget[0] += 1
                     if arm or to == pc:         # (empty: a back edge to the start)
                         step.taken = arm

@@ -887,6 +887,37 @@ def test_a_loop_whose_body_forks_runs_as_one_block(engine):
 
 
 @pytest.mark.parametrize("engine", ENGINES)
+def test_an_inner_loop_is_unrolled_into_the_tree(engine):
+    # the shape of ZEXDOC's CRC: an inner loop (DEC C ; JP NZ) in an outer
+    # DJNZ loop; the inner back edge's next passes are arms of the tree
+    program = bytes([
+        0x06, 0x03,              # 8000 LD B,3
+        0x0E, 0x02,              # 8002 LD C,2
+        0x3C,                    # 8004 INC A
+        0x0D,                    # 8005 DEC C
+        0xC2, 0x04, 0x80,        # 8006 JP NZ,8004H
+        0x10, 0xF7,              # 8009 DJNZ 8002H
+        0x76,                    # 800B HALT
+    ])
+    memory = bytearray(0x10000)
+    memory[ORG:ORG + len(program)] = program
+    tree = blocks.block_instructions(memory, ORG + 2).tree
+    assert [s.ins.addr for s in tree] == [0x8002, 0x8004, 0x8005, 0x8006, 0x8009]
+    arm = tree[3].taken
+    assert [s.ins.addr for s in arm] == [0x8004, 0x8005, 0x8006, 0x8009]     # the next pass
+    depth = 0
+    while arm is not None and arm[2].taken is not None:
+        depth, arm = depth + 1, arm[2].taken
+    assert depth == blocks.MAX_UNROLLS - 1        # then the back edge is a side exit
+    cpu, _bus = _machine(engine, program)
+    assert cpu.run(10_000) == "halt"
+    state = cpu.get_state()
+    assert (state["a"], state["b"], state["c"]) == ((0xFF + 6) & 0xFF, 0, 0)     # A starts at FFH
+    # LD B; three passes of LD C, two of INC A, DEC C, JP; DJNZ taken twice; HALT
+    assert cpu.tstates == 7 + 3 * (7 + 2 * (4 + 4 + 10)) + 2 * 13 + 8 + 4
+
+
+@pytest.mark.parametrize("engine", ENGINES)
 def test_a_return_to_a_tampered_address_leaves_the_block(engine):
     # the block follows CALL into the subroutine and RET back to the caller
     # behind a guard on the popped address: this callee returns a byte later
