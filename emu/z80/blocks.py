@@ -824,7 +824,9 @@ def block_source(start: int, instrs, loop_allowed: bool) -> str:
     source = "\n".join(line for line in out if line is not None)
     if VIRTUAL_SP:
         source = _virtual_sp(source)
-    return _known_pairs(source) if KNOWN_PAIRS else source
+    if KNOWN_PAIRS:
+        source = _known_pairs(source)
+    return _sink_wz(source) if SINK_WZ else source
 
 
 def _arm_lines(out: list, here: str) -> int:
@@ -969,7 +971,14 @@ def _emit_path(out: list, steps: list[Step], ind: str, offset: int, k0: int, pre
             ranges.append((begin, len(out), forked))
     if DROP_DEAD_STORES:
         _drop_unseen_q(out, ranges, ind)
-        _drop_dead_stores(out, ranges, ind)
+        # again while it drops more: a store is dead only once the next
+        # writer's own read of the name has gone (XOR sets F, RRCA's F
+        # store reads it, POP AF overwrites both)
+        while True:
+            before = out.count(None)
+            _drop_dead_stores(out, ranges, ind)
+            if out.count(None) == before:
+                break
 
 
 def _emit_final(out: list, last: Instruction, ind: str, pre_total: int, n: int, prefixes: int,
@@ -1295,6 +1304,153 @@ def _pairs_body(lines: list[str], begin: int, end: int, facts: _Facts):
         if targets == ["ea"] and (_LITERAL.fullmatch(value) or _PAIR_TEXT.fullmatch(value)):
             facts.ea = value
     return out, facts
+
+
+# ---------------------------------------------------------------------------
+# WZ stored only where it can be seen
+# ---------------------------------------------------------------------------
+
+#: A store to WZ moved down its path to where WZ can be seen: before an
+#: exit, a read, or a change to what its value is made of; gone where
+#: the path sets WZ again first (_sink_wz).
+SINK_WZ = True
+
+_WZ_STORE = re.compile(r"wz = (?P<value>[^=]+)")
+_WZ_MENTION = re.compile(r"(?<![\w.])wz\b")
+_EXIT_STATEMENT = re.compile(r"(?:return\b.*|continue)")
+_CHAIN_MEMBER = re.compile(r"(?:elif\b|else\b)")
+
+
+class _Statement:
+    """A statement of block source: ``head`` and, for a compound one, its
+    ``body`` (a one-line ``if x: y`` has a body of one, ``inline``)."""
+
+    __slots__ = ("indent", "head", "body", "inline")
+
+    def __init__(self, indent, head, body=None, inline=False):
+        self.indent, self.head, self.body, self.inline = indent, head, body, inline
+
+    def lines(self) -> list[str]:
+        if self.body is None:
+            return [self.indent + self.head]
+        if self.inline:
+            return [self.indent + self.head + " " + self.body[0].head]
+        out = [self.indent + self.head]
+        for statement in self.body:
+            out += statement.lines()
+        return out
+
+
+def _statements(lines: list[str], begin: int, end: int) -> list[_Statement]:
+    out = []
+    i = begin
+    while i < end:
+        line = lines[i]
+        indent = line[: len(line) - len(line.lstrip())]
+        text = line.strip()
+        j = i + 1
+        while j < end and len(lines[j]) - len(lines[j].lstrip()) > len(indent):
+            j += 1
+        if j > i + 1:
+            out.append(_Statement(indent, text, _statements(lines, i + 1, j)))
+        else:
+            inline = re.fullmatch(r"(?P<head>(?:if|elif|else|while)\b[^:]*:) (?P<body>.+)", text)
+            if inline:
+                out.append(_Statement(indent, inline["head"],
+                                      [_Statement(indent + "    ", inline["body"])], inline=True))
+            else:
+                out.append(_Statement(indent, text))
+        i = j
+    return out
+
+
+def _all_text(statement: _Statement) -> str:
+    return "\n".join(statement.lines())
+
+
+def _ends_in_exit(body: list[_Statement]) -> bool:
+    return bool(body) and body[-1].body is None and _EXIT_STATEMENT.fullmatch(body[-1].head) is not None
+
+
+def _sink_wz(source: str) -> str:
+    """The block with each ``wz = v`` (v reading no WZ) moved down its path
+    to just before the first statement that can see WZ or change v: an
+    exit (return, continue), a read of WZ, an assignment to a name in v,
+    a loop, or a statement whose nested body does one of these where it is
+    not sure to leave the block.  A nested body that may be left is
+    entered (the store goes before each of its exits), and a path that
+    sets WZ again first drops it.  So the common path of a block stores
+    WZ once, at the last writer, and the rare exits (a write to code, a
+    call out) each store what WZ was there."""
+    body = _statements(source.split("\n"), 0, len(source.split("\n")))
+    _sink_in(body)
+    return "\n".join(line for statement in body for line in statement.lines())
+
+
+def _sink_in(body: list[_Statement]) -> None:
+    i = 0
+    while i < len(body):
+        statement = body[i]
+        if statement.body is not None and not statement.inline:
+            _sink_in(statement.body)
+        elif statement.body is None:
+            m = _WZ_STORE.fullmatch(statement.head)
+            if m and not _WZ_MENTION.search(m["value"]):
+                del body[i]
+                names = set(_NAME.findall(m["value"]))
+                placed = _sink(body, i, statement, names, nested=False)
+                if placed is not None and placed <= i:
+                    i = placed + 1        # it went back where it was: go on after it
+                continue
+        i += 1
+
+
+def _sink(body: list[_Statement], i: int, store: _Statement, names: set, nested: bool):
+    """Place ``store`` on every continuation of body[i:]; the index it went
+    in at in this body (None: placed deeper, dropped, or past the end of a
+    nested body, whose parent goes on)."""
+    def put(at: int):
+        body.insert(at, _Statement(body[at].indent if at < len(body) else store.indent, store.head))
+        return at
+
+    def touches(text: str) -> bool:
+        return bool(_WZ_MENTION.search(text) or _assigned(text) & names)
+    while i < len(body):
+        statement = body[i]
+        if statement.body is None:
+            text = statement.head
+            if _EXIT_STATEMENT.fullmatch(text):
+                return put(i)
+            assigned = _assigned(text)
+            m = _PLAIN_ASSIGNMENT.fullmatch(text)
+            if (m and "wz" in m["targets"].split(" = ")[:-1] and not _WZ_MENTION.search(m["value"])
+                    and not assigned & names - {"wz"}):
+                return None                 # WZ set again first: the store was dead here
+            if touches(text):
+                return put(i)
+            i += 1
+            continue
+        # a compound statement with its elif/else members
+        j = i + 1
+        if statement.head.startswith("if"):
+            while j < len(body) and body[j].body is not None and _CHAIN_MEMBER.match(body[j].head):
+                j += 1
+        chain = body[i:j]
+        if statement.head.startswith("while") or any(
+                _WZ_MENTION.search(member.head) or
+                (touches(_all_text(member)) and not (not member.inline and _ends_in_exit(member.body))) or
+                (member.inline and (touches(_all_text(member))
+                                    or _EXIT_STATEMENT.fullmatch(member.body[0].head)))
+                for member in chain):
+            return put(i)
+        for member in chain:
+            if not member.inline:
+                _sink(member.body, 0, store, names, nested=True)
+        i = j
+    if nested:
+        return None
+    body.append(_Statement(store.indent, store.head))
+    return len(body) - 1
 
 
 # Every closure cell of the core a block may use.

@@ -350,6 +350,24 @@ def test_register_pairs_set_on_the_path_then_changed(engine):
 
 
 @pytest.mark.parametrize("engine", ENGINES)
+def test_wz_at_an_exit_from_a_write_into_code(engine):
+    # the block engine stores WZ where it can be seen: here at the exit
+    # that the write into the running block takes, WZ still the JP's
+    program = bytes([
+        0x21, 0x07, 0x80,        # 8000 LD HL,8007H
+        0xC3, 0x06, 0x80,        # 8003 JP 8006H      WZ 8006H
+        0x77,                    # 8006 LD (HL),A     8007H becomes INC A
+        0x00,                    # 8007 NOP
+        0x76,                    # 8008 HALT
+    ])
+    cpu, bus = _machine(engine, program)
+    cpu.set_state({"a": 0x3C, "wz": 0})
+    assert cpu.run(1000) == "halt"
+    state = cpu.get_state()
+    assert (state["a"], state["wz"], bus.memory[0x8007]) == (0x3D, 0x8006, 0x3C)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
 def test_a_loop_that_rewrites_its_own_body(engine):
     # each pass increments the immediate operand of its own ADD A,n
     program = bytes([
