@@ -56,6 +56,7 @@ block engine"; in short:
 
 from __future__ import annotations
 
+import functools
 import re
 import time
 import types
@@ -821,12 +822,7 @@ def block_source(start: int, instrs, loop_allowed: bool) -> str:
         out.append("while True:")
         ind = "    "
     _emit_path(out, tree, ind, 0, 0, 0, start, loop, pre_max)
-    source = "\n".join(line for line in out if line is not None)
-    if VIRTUAL_SP:
-        source = _virtual_sp(source)
-    if KNOWN_PAIRS:
-        source = _known_pairs(source)
-    return _sink_wz(source) if SINK_WZ else source
+    return _post_passes("\n".join(line for line in out if line is not None))
 
 
 def _arm_lines(out: list, here: str) -> int:
@@ -1045,12 +1041,143 @@ def _emit_final(out: list, last: Instruction, ind: str, pre_total: int, n: int, 
 
 
 # ---------------------------------------------------------------------------
-# SP as an offset: a path's PUSH/POP/CALL/RET move SP only in the compiler
+# Passes over a block's statements, after the paths are written out
 # ---------------------------------------------------------------------------
+#
+# block_source writes each path's instructions out as the templates give
+# them; three passes then rewrite the whole block, each along the paths of
+# its tree (a nested body is a fork's arm or a rare branch such as a write
+# off the direct path):
+#   _virtual_sp   SP as the cell plus an offset known on the path,
+#   _known_pairs  register pairs set to literals folded, EA not recomputed,
+#   _sink_wz      WZ stored only where it can be seen.
+# They share one parse of the source into statements (_statements).
 
 #: SP kept as the SP cell plus an offset known at compile time along each
 #: path, written back only where something can see it (_virtual_sp).
 VIRTUAL_SP = True
+#: Pairs whose registers a path set to literals folded into one literal, and
+#: an effective address the path already holds not computed again (_known_pairs).
+KNOWN_PAIRS = True
+#: A store to WZ moved down its path to where WZ can be seen: before an
+#: exit, a read, or a change to what its value is made of; gone where
+#: the path sets WZ again first (_sink_wz).
+SINK_WZ = True
+
+_EXIT_STATEMENT = re.compile(r"(?:return\b.*|continue)")
+_INLINE_COMPOUND = re.compile(r"(?P<head>(?:if|elif|else|while)\b[^:]*:) (?P<body>.+)")
+_ASSIGNED_ANYWHERE = re.compile(r"(?<![\w.\]])([A-Za-z_]\w*(?:, [A-Za-z_]\w*)*) (?:[-+&|^]|<<|>>)?=(?!=)")
+_PLAIN_ASSIGNMENT = re.compile(r"(?P<targets>(?:[A-Za-z_]\w*(?:, [A-Za-z_]\w*)* = )+)(?P<value>[^=]+|.*\S)")
+
+
+def _assigned(text: str) -> set:
+    """Every name ``text`` assigns (augmented assignments too)."""
+    names = set()
+    for m in _ASSIGNED_ANYWHERE.finditer(text):
+        names.update(m[1].split(", "))
+    return names
+
+
+@functools.lru_cache(maxsize=None)
+def _word(name: str) -> re.Pattern:
+    return re.compile(rf"(?<![\w.]){name}(?!\w)")
+
+
+class _Statement:
+    """A statement of block source: ``head`` and, for a compound one, its
+    ``body`` (a one-line ``if x: y`` has a body of one, ``inline``).  Its
+    summaries (the names it assigns, whether it calls out or names WZ) are
+    worked out once, when first asked."""
+
+    __slots__ = ("indent", "head", "body", "inline", "_assigned", "_calls_out", "_wz")
+
+    def __init__(self, indent: str, head: str, body=None, inline: bool = False):
+        self.indent, self.head, self.body, self.inline = indent, head, body, inline
+        self._assigned = self._calls_out = self._wz = None
+
+    def lines(self, out: list | None = None) -> list[str]:
+        out = [] if out is None else out
+        if self.body is None:
+            out.append(self.indent + self.head)
+        elif self.inline:
+            out.append(self.indent + self.head + " " + self.body[0].head)
+        else:
+            out.append(self.indent + self.head)
+            for statement in self.body:
+                statement.lines(out)
+        return out
+
+    @property
+    def calls_out(self) -> bool:
+        """Whether it calls out of the CPU anywhere."""
+        if self._calls_out is None:
+            self._calls_out = (_CALLOUT.search(self.head) is not None
+                               or any(statement.calls_out for statement in self.body or ()))
+        return self._calls_out
+
+    @property
+    def mentions_wz(self) -> bool:
+        """Whether WZ appears in it anywhere."""
+        if self._wz is None:
+            self._wz = (_WZ_MENTION.search(self.head) is not None
+                        or any(statement.mentions_wz for statement in self.body or ()))
+        return self._wz
+
+    @property
+    def assigned(self) -> set:
+        if self._assigned is None:
+            names = _assigned(self.head) if self.body is None else set()
+            for statement in self.body or ():
+                names |= statement.assigned
+            self._assigned = names
+        return self._assigned
+
+
+def _statements(lines: list[str], begin: int, end: int) -> list[_Statement]:
+    out = []
+    i = begin
+    while i < end:
+        line = lines[i]
+        text = line.lstrip()
+        depth = len(line) - len(text)
+        j = i + 1
+        while j < end and len(lines[j]) - len(lines[j].lstrip()) > depth:
+            j += 1
+        if j > i + 1:
+            out.append(_Statement(line[:depth], text, _statements(lines, i + 1, j)))
+        else:
+            inline = _INLINE_COMPOUND.fullmatch(text) if text[:2] in ("if", "el", "wh") else None
+            if inline:
+                out.append(_Statement(line[:depth], inline["head"],
+                                      [_Statement(line[:depth] + "    ", inline["body"])], inline=True))
+            else:
+                out.append(_Statement(line[:depth], text))
+        i = j
+    return out
+
+
+def _post_passes(source: str) -> str:
+    """``source`` through the passes that are on."""
+    if not (VIRTUAL_SP or KNOWN_PAIRS or SINK_WZ):
+        return source
+    lines = source.split("\n")
+    body = _statements(lines, 0, len(lines))
+    if VIRTUAL_SP:
+        try:
+            body = _virtual_sp(body, 0)[0]
+        except _NoVirtualSp:
+            pass
+    if KNOWN_PAIRS:
+        body = _known_pairs(body, _Facts())
+    if SINK_WZ:
+        _sink_wz(body)
+    out: list[str] = []
+    for statement in body:
+        statement.lines(out)
+    return "\n".join(out)
+
+
+# SP as the cell plus an offset --------------------------------------------
 
 _SP_STEP = re.compile(r"sp = \(sp (?P<op>[+-]) (?P<n>\d+)\) & 0xFFFF")
 _SP_ASSIGNED = re.compile(r"^(?:[A-Za-z_]\w* = )*sp = ")
@@ -1059,7 +1186,6 @@ _SP_SUB_PLAIN = re.compile(r"\[sp (?P<op>[+-]) (?P<n>\d+)\]")
 _SP_SUB = re.compile(r"\[sp\]")
 _SP_MASKED = re.compile(r"\(sp (?P<op>[+-]) (?P<n>\d+)\) & 0xFFFF")
 _SP_BARE = re.compile(r"(?<![\w.])sp(?!\w)")
-_EXIT_LINE = re.compile(r"(?:return\b.*|continue)")
 
 
 def _sp_index(j: int) -> str:
@@ -1073,7 +1199,7 @@ def _sp_index(j: int) -> str:
 
 def _sp_at(text: str, k: int) -> str:
     """``text`` reading SP where SP is the cell plus ``k``."""
-    if k == 0:
+    if k == 0 or "sp" not in text:
         return text
 
     def signed(m) -> int:
@@ -1087,144 +1213,112 @@ def _sp_at(text: str, k: int) -> str:
     return text.replace("SP_", "sp")
 
 
-def _sp_write_back(indent: str, k: int) -> str:
-    return f"{indent}sp = (sp {'+' if k > 0 else '-'} {abs(k)}) & 0xFFFF"
+def _sp_write_back(indent: str, k: int) -> _Statement:
+    return _Statement(indent, f"sp = (sp {'+' if k > 0 else '-'} {abs(k)}) & 0xFFFF")
 
 
 class _NoVirtualSp(Exception):
     """A block whose SP use _virtual_sp does not follow: kept as it was."""
 
 
-def _virtual_sp(source: str) -> str:
+def _virtual_sp(body: list[_Statement], k: int):
     """The block with SP held as the cell plus a per-path compile-time
     offset: ``sp = (sp - 2) & 0xFFFF`` of a PUSH or CALL and ``+ 2`` of a
     POP or RET change the offset instead of the cell, and SP reads use it
     (``memory[sp - 3]``).  The cell is brought up to date (written back)
-    before every exit, every pass's ``continue``, and every line that calls
-    out of the CPU, so the bus, devices and the debugger always see the
-    true SP; a nested body that falls through with another offset writes
-    the difference back at its end.  Exact as the plain form: the cell
-    stays in 0..FFFFH, so an index SP + j with j < 0 wraps as the address
-    does (the 64K arrays count from the end), and j > 0 keeps its mask."""
-    lines = source.split("\n")
-    try:
-        out, _k, _ends = _sp_body(lines, 0, len(lines), 0)
-    except _NoVirtualSp:
-        return source
-    return "\n".join(out)
-
-
-def _sp_body(lines: list[str], begin: int, end: int, k: int):
-    """lines[begin:end], one indentation level, with SP = cell + ``k`` on
-    entry: (new lines, offset at the end, whether they end in an exit)."""
-    out: list[str] = []
+    before every exit, every pass's ``continue``, and every statement that
+    calls out of the CPU, so the bus, devices and the debugger always see
+    the true SP; a nested body that falls through with another offset
+    writes the difference back at its end.  Exact as the plain form: the
+    cell stays in 0..FFFFH, so an index SP + j with j < 0 wraps as the
+    address does (the 64K arrays count from the end), and j > 0 keeps its
+    mask.  ``body`` is one level with SP = cell + ``k`` on entry: (new
+    statements, the offset at its end, whether it ends in an exit)."""
+    out: list[_Statement] = []
     ends = False
-    i = begin
-    while i < end:
-        line = lines[i]
-        indent = line[: len(line) - len(line.lstrip())]
-        text = line.strip()
-        j = i + 1
-        while j < end and (not lines[j].strip() or
-                           len(lines[j]) - len(lines[j].lstrip()) > len(indent)):
-            j += 1
-        if j > i + 1:                       # a compound statement and its body
-            if not text.endswith(":"):
-                raise _NoVirtualSp(line)
-            if text.startswith("while"):
-                if k:
-                    out.append(_sp_write_back(indent, k))
-                    k = 0
-            out.append(indent + _sp_at(text, k))
-            body, kb, body_ends = _sp_body(lines, i + 1, j, k)
-            if not body_ends and kb != k:
-                inner = lines[i + 1][: len(lines[i + 1]) - len(lines[i + 1].lstrip())]
-                body.append(_sp_write_back(inner, kb - k))
-            out += body
-            ends = False
-            i = j
-            continue
-        i = j
+    for statement in body:
+        indent, text = statement.indent, statement.head
         ends = False
-        one_line = re.match(r"(?P<head>(?:if|elif|else|while)\b[^:]*:) (?P<body>.+)", text)
-        if one_line:
-            body = one_line["body"]
-            if _SP_ASSIGNED.match(body) or _EXIT_LINE.fullmatch(body) or _SP_STEP.fullmatch(body):
-                raise _NoVirtualSp(line)
-            if _CALLOUT.search(body) and k:
-                # the call needs the true SP: the body on lines of its own
-                out += [indent + _sp_at(one_line["head"], k), _sp_write_back(indent + "    ", k),
-                        indent + "    " + body, _sp_write_back(indent + "    ", -k)]
-            else:
-                out.append(indent + _sp_at(text, k))
+        if statement.body is not None and not statement.inline:     # compound
+            if text.startswith("while") and k:
+                out.append(_sp_write_back(indent, k))
+                k = 0
+            inner, k_inner, inner_ends = _virtual_sp(statement.body, k)
+            if not inner_ends and k_inner != k:
+                inner.append(_sp_write_back(statement.body[0].indent, k_inner - k))
+            out.append(_Statement(indent, _sp_at(text, k), inner))
             continue
-        if _EXIT_LINE.fullmatch(text):
+        if statement.inline:                    # a one-line compound statement: reads only
+            inner_text = statement.body[0].head
+            if (_SP_ASSIGNED.match(inner_text) or _EXIT_STATEMENT.fullmatch(inner_text)
+                    or _SP_STEP.fullmatch(inner_text)):
+                raise _NoVirtualSp(text)
+            if k and _CALLOUT.search(inner_text):
+                # the call needs the true SP: the body on lines of its own
+                inner_indent = indent + "    "
+                out.append(_Statement(indent, _sp_at(text, k), [
+                    _sp_write_back(inner_indent, k), _Statement(inner_indent, inner_text),
+                    _sp_write_back(inner_indent, -k)]))
+            else:
+                out.append(_Statement(indent, _sp_at(text, k),
+                                      [_Statement(statement.body[0].indent, _sp_at(inner_text, k))], inline=True))
+            continue
+        if _EXIT_STATEMENT.fullmatch(text):
             if k:
                 out.append(_sp_write_back(indent, k))
-            out.append(line)
+            out.append(statement)
             ends = True
             continue
         step = _SP_STEP.fullmatch(text)
         if step:
             k += int(step["n"]) if step["op"] == "+" else -int(step["n"])
             continue
-        if _CALLOUT.search(text) and k:
+        if k and _CALLOUT.search(text):
             out.append(_sp_write_back(indent, k))
             k = 0
         assigned = _SP_ASSIGNED.match(text)
         if assigned:
-            out.append(indent + text[:assigned.end()] + _sp_at(text[assigned.end():], k))
+            out.append(_Statement(indent, text[:assigned.end()] + _sp_at(text[assigned.end():], k)))
             k = 0
             continue
-        out.append(indent + _sp_at(text, k))
+        out.append(_Statement(indent, _sp_at(text, k)) if k else statement)
     return out, k, ends
 
 
-# ---------------------------------------------------------------------------
-# Register pairs known along a path
-# ---------------------------------------------------------------------------
-
-#: Pairs whose registers a path set to literals folded into one literal, and
-#: an effective address the path already holds not computed again (_known_pairs).
-KNOWN_PAIRS = True
+# Register pairs known along a path ----------------------------------------
 
 _PAIR_OF = {"b": "c", "d": "e", "h": "l"}
 _PAIR_TEXT = re.compile(r"(?P<hi>[bdh]) << 8 \| (?P<lo>[cel])")
 _PAIR_PAREN = re.compile(r"\((?P<hi>[bdh]) << 8 \| (?P<lo>[cel])\)")
-_ASSIGNED_ANYWHERE = re.compile(r"(?<![\w.\]])([A-Za-z_]\w*(?:, [A-Za-z_]\w*)*) (?:[-+&|^]|<<|>>)?=(?!=)")
-_PLAIN_ASSIGNMENT = re.compile(r"(?P<targets>(?:[A-Za-z_]\w*(?:, [A-Za-z_]\w*)* = )+)(?P<value>[^=]+|.*\S)")
 _COMPOUND = re.compile(r"(?:if|elif|else|while)\b")
 _LITERAL = re.compile(r"\d+")
 _REGISTERS = frozenset("abcdehl")
 
 
-def _assigned(text: str) -> set:
-    """Every name ``text`` assigns (at any depth, augmented assignments too)."""
-    names = set()
-    for m in _ASSIGNED_ANYWHERE.finditer(text):
-        names.update(m[1].split(", "))
-    return names
-
-
 class _Facts:
-    """What a path knows at a line: registers holding literals, and the
-    text of the value EA holds (while neither EA nor a register in it is
+    """What a path knows at a statement: registers holding literals, and
+    the text of the value EA holds (while neither EA nor a name in it is
     assigned)."""
+
+    __slots__ = ("known", "ea")
 
     def __init__(self, known=None, ea=None):
         self.known = dict(known or {})
         self.ea = ea
 
-    def copy(self):
+    def copy(self) -> "_Facts":
         return _Facts(self.known, self.ea)
 
     def forget(self, names) -> None:
         for name in names:
             self.known.pop(name, None)
-            if self.ea is not None and (name == "ea" or re.search(rf"(?<!\w){name}(?!\w)", self.ea)):
+            if self.ea is not None and (name == "ea" or _word(name).search(self.ea)):
                 self.ea = None
 
     def fold(self, text: str, whole: bool = False) -> str:
+        if not self.known or "<< 8 |" not in text:
+            return text
+
         def value(m):
             hi, lo = m["hi"], m["lo"]
             if _PAIR_OF[hi] == lo and hi in self.known and lo in self.known:
@@ -1233,60 +1327,53 @@ class _Facts:
         return (_PAIR_TEXT if whole else _PAIR_PAREN).sub(value, text)
 
 
-def _known_pairs(source: str) -> str:
+def _known_pairs(body: list[_Statement], facts: _Facts) -> list[_Statement]:
     """The block with ``(h << 8 | l)`` (BC, DE too; also ``h << 8 | l`` as a
     whole assigned value) replaced by its value where the path set both
     registers to literals before (LD HL,nn; LD H,n; EX DE,HL carries them),
-    and a line ``ea = v`` dropped where EA already holds v on the path.
+    and a statement ``ea = v`` dropped where EA already holds v on the path.
     A fact is forgotten at every assignment to its names, at any depth of
     a nested statement; nothing is known at the top of a loop; every fact
-    is forgotten at a call out of the CPU."""
-    lines = source.split("\n")
-    return "\n".join(_pairs_body(lines, 0, len(lines), _Facts())[0])
-
-
-def _pairs_body(lines: list[str], begin: int, end: int, facts: _Facts):
-    out: list[str] = []
+    is forgotten at a call out of the CPU (nothing there writes a register,
+    but nothing needs to be trusted)."""
+    out: list[_Statement] = []
     facts = facts.copy()
-    i = begin
-    while i < end:
-        line = lines[i]
-        indent = line[: len(line) - len(line.lstrip())]
-        text = line.strip()
-        j = i + 1
-        while j < end and (not lines[j].strip() or
-                           len(lines[j]) - len(lines[j].lstrip()) > len(indent)):
-            j += 1
-        if j > i + 1:                       # a compound statement and its body
-            whole = "\n".join(lines[i:j])
-            if _CALLOUT.search(text):
-                facts = _Facts()
-            out.append(indent + facts.fold(text))
-            inner = _Facts() if text.startswith("while") else facts
-            out += _pairs_body(lines, i + 1, j, inner)[0]
-            facts.forget(_assigned(whole))
-            if _CALLOUT.search(whole):
-                facts = _Facts()
-            i = j
+    for statement in body:
+        indent, text = statement.indent, statement.head
+        if statement.body is not None:          # compound, or one line of it
+            if statement.inline:
+                if statement.calls_out:
+                    out.append(statement)
+                    facts = _Facts()
+                    continue
+                inner = statement.body[0]
+                out.append(_Statement(indent, facts.fold(text), [_Statement(inner.indent, facts.fold(inner.head))],
+                                      inline=True))
+            else:
+                if _CALLOUT.search(text):
+                    facts = _Facts()
+                inner_facts = _Facts() if text.startswith("while") else facts
+                out.append(_Statement(indent, facts.fold(text), _known_pairs(statement.body, inner_facts)))
+                if statement.calls_out:
+                    facts = _Facts()
+            facts.forget(statement.assigned)
             continue
-        i = j
         if _CALLOUT.search(text):
-            out.append(line)
+            out.append(statement)
             facts = _Facts()
             continue
         m = _PLAIN_ASSIGNMENT.fullmatch(text)
-        if m is None or _COMPOUND.match(text):
-            out.append(indent + facts.fold(text))
-            facts.forget(_assigned(text))
+        if m is None:
+            out.append(_Statement(indent, facts.fold(text)))
+            facts.forget(statement.assigned)
             continue
         targets = m["targets"].split(" = ")[:-1]
-        value = m["value"]
-        value = facts.fold(value, whole=_PAIR_TEXT.fullmatch(value) is not None)
+        value = facts.fold(m["value"], whole=_PAIR_TEXT.fullmatch(m["value"]) is not None)
         if targets == ["ea"] and facts.ea == value:
-            continue                        # EA holds it already
-        out.append(indent + " = ".join(targets) + " = " + value)
+            continue                            # EA holds it already
+        out.append(_Statement(indent, " = ".join(targets) + " = " + value))
         before = dict(facts.known)
-        facts.forget(_assigned(text))
+        facts.forget(statement.assigned)
         names = [t.split(", ") for t in targets]
         values = value.split(", ")
         if len(names) == 1 and len(names[0]) == len(values) > 1:
@@ -1298,109 +1385,47 @@ def _pairs_body(lines: list[str], begin: int, end: int, facts: _Facts):
                     facts.known[name] = literal
         elif _LITERAL.fullmatch(value):
             for group in names:
-                for name in group:
-                    if name in _REGISTERS and len(group) == 1:
-                        facts.known[name] = int(value)
+                if len(group) == 1 and group[0] in _REGISTERS:
+                    facts.known[group[0]] = int(value)
         if targets == ["ea"] and (_LITERAL.fullmatch(value) or _PAIR_TEXT.fullmatch(value)):
             facts.ea = value
-    return out, facts
-
-
-# ---------------------------------------------------------------------------
-# WZ stored only where it can be seen
-# ---------------------------------------------------------------------------
-
-#: A store to WZ moved down its path to where WZ can be seen: before an
-#: exit, a read, or a change to what its value is made of; gone where
-#: the path sets WZ again first (_sink_wz).
-SINK_WZ = True
-
-_WZ_STORE = re.compile(r"wz = (?P<value>[^=]+)")
-_WZ_MENTION = re.compile(r"(?<![\w.])wz\b")
-_EXIT_STATEMENT = re.compile(r"(?:return\b.*|continue)")
-_CHAIN_MEMBER = re.compile(r"(?:elif\b|else\b)")
-
-
-class _Statement:
-    """A statement of block source: ``head`` and, for a compound one, its
-    ``body`` (a one-line ``if x: y`` has a body of one, ``inline``)."""
-
-    __slots__ = ("indent", "head", "body", "inline")
-
-    def __init__(self, indent, head, body=None, inline=False):
-        self.indent, self.head, self.body, self.inline = indent, head, body, inline
-
-    def lines(self) -> list[str]:
-        if self.body is None:
-            return [self.indent + self.head]
-        if self.inline:
-            return [self.indent + self.head + " " + self.body[0].head]
-        out = [self.indent + self.head]
-        for statement in self.body:
-            out += statement.lines()
-        return out
-
-
-def _statements(lines: list[str], begin: int, end: int) -> list[_Statement]:
-    out = []
-    i = begin
-    while i < end:
-        line = lines[i]
-        indent = line[: len(line) - len(line.lstrip())]
-        text = line.strip()
-        j = i + 1
-        while j < end and len(lines[j]) - len(lines[j].lstrip()) > len(indent):
-            j += 1
-        if j > i + 1:
-            out.append(_Statement(indent, text, _statements(lines, i + 1, j)))
-        else:
-            inline = re.fullmatch(r"(?P<head>(?:if|elif|else|while)\b[^:]*:) (?P<body>.+)", text)
-            if inline:
-                out.append(_Statement(indent, inline["head"],
-                                      [_Statement(indent + "    ", inline["body"])], inline=True))
-            else:
-                out.append(_Statement(indent, text))
-        i = j
     return out
 
 
-def _all_text(statement: _Statement) -> str:
-    return "\n".join(statement.lines())
+# WZ stored only where it can be seen --------------------------------------
+
+_WZ_STORE = re.compile(r"wz = (?P<value>[^=]+)")
+_WZ_MENTION = re.compile(r"(?<![\w.])wz\b")
+_CHAIN_MEMBER = re.compile(r"(?:elif\b|else\b)")
+_NAMES = re.compile(r"\b[A-Za-z_]\w*\b")
 
 
 def _ends_in_exit(body: list[_Statement]) -> bool:
     return bool(body) and body[-1].body is None and _EXIT_STATEMENT.fullmatch(body[-1].head) is not None
 
 
-def _sink_wz(source: str) -> str:
-    """The block with each ``wz = v`` (v reading no WZ) moved down its path
-    to just before the first statement that can see WZ or change v: an
-    exit (return, continue), a read of WZ, an assignment to a name in v,
-    a loop, or a statement whose nested body does one of these where it is
-    not sure to leave the block.  A nested body that may be left is
-    entered (the store goes before each of its exits), and a path that
-    sets WZ again first drops it.  So the common path of a block stores
-    WZ once, at the last writer, and the rare exits (a write to code, a
-    call out) each store what WZ was there."""
-    body = _statements(source.split("\n"), 0, len(source.split("\n")))
-    _sink_in(body)
-    return "\n".join(line for statement in body for line in statement.lines())
-
-
-def _sink_in(body: list[_Statement]) -> None:
+def _sink_wz(body: list[_Statement]) -> None:
+    """Each ``wz = v`` (v reading no WZ) moved down its path to just before
+    the first statement that can see WZ or change v: an exit (return,
+    continue), a read of WZ, an assignment to a name in v, a loop, or a
+    statement whose nested body does one of these where it is not sure to
+    leave the block.  A nested body that may be left is entered (the store
+    goes before each of its exits), and a path that sets WZ again first
+    drops it.  So the common path of a block stores WZ once, at the last
+    writer, and the rare exits (a write to code, a call out) each store
+    what WZ was there."""
     i = 0
     while i < len(body):
         statement = body[i]
         if statement.body is not None and not statement.inline:
-            _sink_in(statement.body)
+            _sink_wz(statement.body)
         elif statement.body is None:
             m = _WZ_STORE.fullmatch(statement.head)
             if m and not _WZ_MENTION.search(m["value"]):
                 del body[i]
-                names = set(_NAME.findall(m["value"]))
-                placed = _sink(body, i, statement, names, nested=False)
+                placed = _sink(body, i, statement, set(_NAMES.findall(m["value"])), nested=False)
                 if placed is not None and placed <= i:
-                    i = placed + 1        # it went back where it was: go on after it
+                    i = placed + 1          # it went back where it was: go on after it
                 continue
         i += 1
 
@@ -1409,24 +1434,23 @@ def _sink(body: list[_Statement], i: int, store: _Statement, names: set, nested:
     """Place ``store`` on every continuation of body[i:]; the index it went
     in at in this body (None: placed deeper, dropped, or past the end of a
     nested body, whose parent goes on)."""
-    def put(at: int):
-        body.insert(at, _Statement(body[at].indent if at < len(body) else store.indent, store.head))
+    def put(at: int) -> int:
+        body.insert(at, _Statement(body[at].indent, store.head))
         return at
 
-    def touches(text: str) -> bool:
-        return bool(_WZ_MENTION.search(text) or _assigned(text) & names)
+    def touches(statement: _Statement) -> bool:
+        return statement.mentions_wz or bool(statement.assigned & names)
     while i < len(body):
         statement = body[i]
         if statement.body is None:
             text = statement.head
             if _EXIT_STATEMENT.fullmatch(text):
                 return put(i)
-            assigned = _assigned(text)
             m = _PLAIN_ASSIGNMENT.fullmatch(text)
             if (m and "wz" in m["targets"].split(" = ")[:-1] and not _WZ_MENTION.search(m["value"])
-                    and not assigned & names - {"wz"}):
+                    and not statement.assigned & names - {"wz"}):
                 return None                 # WZ set again first: the store was dead here
-            if touches(text):
+            if touches(statement):
                 return put(i)
             i += 1
             continue
@@ -1437,10 +1461,9 @@ def _sink(body: list[_Statement], i: int, store: _Statement, names: set, nested:
                 j += 1
         chain = body[i:j]
         if statement.head.startswith("while") or any(
-                _WZ_MENTION.search(member.head) or
-                (touches(_all_text(member)) and not (not member.inline and _ends_in_exit(member.body))) or
-                (member.inline and (touches(_all_text(member))
-                                    or _EXIT_STATEMENT.fullmatch(member.body[0].head)))
+                _WZ_MENTION.search(member.head)
+                or (member.inline and (touches(member) or _EXIT_STATEMENT.fullmatch(member.body[0].head)))
+                or (not member.inline and touches(member) and not _ends_in_exit(member.body))
                 for member in chain):
             return put(i)
         for member in chain:
