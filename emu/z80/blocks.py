@@ -510,11 +510,17 @@ def _loop_summary(start: int, instrs: list[Instruction], pre_total: int) -> list
     ]
 
 
+@functools.lru_cache(maxsize=None)
+def _word(name: str) -> re.Pattern:
+    """The name as a word of source (not an attribute, not part of a longer name)."""
+    return re.compile(rf"(?<![\w.]){name}(?!\w)")
+
+
 # Cells whose dead stores a block drops (_drop_dead_stores).
 _DEAD_STORE_NAMES = ("q_at", "wz", "f")
 _ASSIGNMENT = re.compile(r"^(?P<targets>(?:[A-Za-z_]\w* = )+)(?P<value>.+)$")
 _CALL = re.compile(r"[A-Za-z_]\w*\s*\(")
-_MENTIONS = {name: re.compile(rf"(?<![\w.]){name}\b") for name in _DEAD_STORE_NAMES}
+_MENTIONS = {name: _word(name) for name in _DEAD_STORE_NAMES}
 
 
 def _drop_dead_stores(out: list, ranges: list[tuple[int, int]], ind: str) -> None:
@@ -586,7 +592,7 @@ def _drop_dead_stores(out: list, ranges: list[tuple[int, int]], ind: str) -> Non
 
 
 _Q_STORE = re.compile(r"q_at = (?:\(r \+ \d+\)|r)")
-_Q_MENTION = re.compile(r"(?<![\w.])q_at\b")
+_Q_MENTION = _MENTIONS["q_at"]
 _EXITS = re.compile(r"(?<![\w.])(?:return|continue)\b")
 
 
@@ -1078,11 +1084,6 @@ def _assigned(text: str) -> set:
     return names
 
 
-@functools.lru_cache(maxsize=None)
-def _word(name: str) -> re.Pattern:
-    return re.compile(rf"(?<![\w.]){name}(?!\w)")
-
-
 class _Statement:
     """A statement of block source: ``head`` and, for a compound one, its
     ``body`` (a one-line ``if x: y`` has a body of one, ``inline``).  Its
@@ -1395,9 +1396,8 @@ def _known_pairs(body: list[_Statement], facts: _Facts) -> list[_Statement]:
 # WZ stored only where it can be seen --------------------------------------
 
 _WZ_STORE = re.compile(r"wz = (?P<value>[^=]+)")
-_WZ_MENTION = re.compile(r"(?<![\w.])wz\b")
+_WZ_MENTION = _MENTIONS["wz"]
 _CHAIN_MEMBER = re.compile(r"(?:elif\b|else\b)")
-_NAMES = re.compile(r"\b[A-Za-z_]\w*\b")
 
 
 def _ends_in_exit(body: list[_Statement]) -> bool:
@@ -1423,7 +1423,7 @@ def _sink_wz(body: list[_Statement]) -> None:
             m = _WZ_STORE.fullmatch(statement.head)
             if m and not _WZ_MENTION.search(m["value"]):
                 del body[i]
-                placed = _sink(body, i, statement, set(_NAMES.findall(m["value"])), nested=False)
+                placed = _sink(body, i, statement, set(_NAME.findall(m["value"])), nested=False)
                 if placed is not None and placed <= i:
                     i = placed + 1          # it went back where it was: go on after it
                 continue
