@@ -1090,11 +1090,12 @@ class _Statement:
     summaries (the names it assigns, whether it calls out or names WZ) are
     worked out once, when first asked."""
 
-    __slots__ = ("indent", "head", "body", "inline", "_assigned", "_calls_out", "_wz")
+    __slots__ = ("indent", "head", "body", "inline", "_assigned", "_found")
 
     def __init__(self, indent: str, head: str, body=None, inline: bool = False):
         self.indent, self.head, self.body, self.inline = indent, head, body, inline
-        self._assigned = self._calls_out = self._wz = None
+        self._assigned = None
+        self._found = {}
 
     def lines(self, out: list | None = None) -> list[str]:
         out = [] if out is None else out
@@ -1108,21 +1109,21 @@ class _Statement:
                 statement.lines(out)
         return out
 
+    def contains(self, pattern: re.Pattern) -> bool:
+        """Whether ``pattern`` is found in it anywhere (its head or any nested statement)."""
+        found = self._found.get(pattern)
+        if found is None:
+            found = self._found[pattern] = (pattern.search(self.head) is not None or any(
+                statement.contains(pattern) for statement in self.body or ()))
+        return found
+
     @property
     def calls_out(self) -> bool:
-        """Whether it calls out of the CPU anywhere."""
-        if self._calls_out is None:
-            self._calls_out = (_CALLOUT.search(self.head) is not None
-                               or any(statement.calls_out for statement in self.body or ()))
-        return self._calls_out
+        return self.contains(_CALLOUT)
 
     @property
     def mentions_wz(self) -> bool:
-        """Whether WZ appears in it anywhere."""
-        if self._wz is None:
-            self._wz = (_WZ_MENTION.search(self.head) is not None
-                        or any(statement.mentions_wz for statement in self.body or ()))
-        return self._wz
+        return self.contains(_WZ_MENTION)
 
     @property
     def assigned(self) -> set:
@@ -1189,13 +1190,16 @@ _SP_MASKED = re.compile(r"\(sp (?P<op>[+-]) (?P<n>\d+)\) & 0xFFFF")
 _SP_BARE = re.compile(r"(?<![\w.])sp(?!\w)")
 
 
+def _sp_plus(j: int, name: str = "SP_") -> str:
+    """``name + j`` as source (``name`` alone for 0)."""
+    return name if j == 0 else f"{name} + {j}" if j > 0 else f"{name} - {-j}"
+
+
 def _sp_index(j: int) -> str:
     """The subscript for memory at SP + j where the SP cell is in 0..FFFFH
     and j is a small offset: a negative index wraps as the address does
     (the 64K arrays index from the end), so only j > 0 needs the mask."""
-    if j < 0:
-        return f"SP_ - {-j}"
-    return "SP_" if j == 0 else f"(SP_ + {j}) & 0xFFFF"
+    return _sp_plus(j) if j <= 0 else f"({_sp_plus(j)}) & 0xFFFF"
 
 
 def _sp_at(text: str, k: int) -> str:
@@ -1208,14 +1212,13 @@ def _sp_at(text: str, k: int) -> str:
     text = _SP_SUB_MASKED.sub(lambda m: f"[{_sp_index(signed(m))}]", text)
     text = _SP_SUB_PLAIN.sub(lambda m: f"[{_sp_index(signed(m))}]", text)
     text = _SP_SUB.sub(f"[{_sp_index(k)}]", text)
-    text = _SP_MASKED.sub(lambda m: "SP_" if signed(m) == 0 else
-                          f"(SP_ {'+' if signed(m) > 0 else '-'} {abs(signed(m))}) & 0xFFFF", text)
-    text = _SP_BARE.sub(f"((SP_ {'+' if k > 0 else '-'} {abs(k)}) & 0xFFFF)", text)
+    text = _SP_MASKED.sub(lambda m: "SP_" if signed(m) == 0 else f"({_sp_plus(signed(m))}) & 0xFFFF", text)
+    text = _SP_BARE.sub(f"(({_sp_plus(k)}) & 0xFFFF)", text)
     return text.replace("SP_", "sp")
 
 
 def _sp_write_back(indent: str, k: int) -> _Statement:
-    return _Statement(indent, f"sp = (sp {'+' if k > 0 else '-'} {abs(k)}) & 0xFFFF")
+    return _Statement(indent, f"sp = ({_sp_plus(k, 'sp')}) & 0xFFFF")
 
 
 class _NoVirtualSp(Exception):
