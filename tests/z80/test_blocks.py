@@ -74,6 +74,8 @@ def _play(engine: str, program: bytes, events, budget: int, sp: int = STACK):
 
 
 def _assert_same(program, events, budget, sp=STACK):
+    """Both engines through ``events``, then to ``budget`` or the last event if that is later."""
+    budget = max(budget, events[-1][0] if events else 0)
     results = {engine: _play(engine, program, events, budget, sp) for engine in ENGINES}
     closures, block = results["closures"], results["blocks"]
     for name, a, b in zip(("state", "memory", "io writes", "io reads", "runs"), closures, block):
@@ -150,14 +152,14 @@ _events = st.lists(st.tuples(st.integers(0, 30_000),
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(program=_programs, events=_events, budget=st.integers(1, 40_000), sp=_stacks)
 def test_blocks_match_closures(program, events, budget, sp):
-    _assert_same(program, events, max(budget, events[-1][0] if events else 0), sp)
+    _assert_same(program, events, budget, sp)
 
 
 @pytest.mark.slow
 @settings(max_examples=1500, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(program=_programs, events=_events, budget=st.integers(1, 40_000), sp=_stacks)
 def test_blocks_match_closures_long(program, events, budget, sp):
-    _assert_same(program, events, max(budget, events[-1][0] if events else 0), sp)
+    _assert_same(program, events, budget, sp)
 
 
 # ---------------------------------------------------------------------------
@@ -534,7 +536,7 @@ _COUNTED_LOOPS = [
 def test_counted_loops_match_closures(loop, count, carry, events, budget):
     # SCF or OR A first (DEC r keeps the carry); the loop; then HALT
     program = carry + loop(count) + bytes([0x76])
-    _assert_same(program, events, max(budget, events[-1][0] if events else 0))
+    _assert_same(program, events, budget)
 
 
 def test_counted_loop_is_summarised_and_exact():
@@ -863,14 +865,14 @@ _tree_programs = st.builds(_tree_program, _code(ORG, 2, 10),
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(program=_tree_programs, events=_events, budget=st.integers(1, 60_000), sp=_stacks)
 def test_tree_blocks_match_closures(program, events, budget, sp):
-    _assert_same(program, events, max(budget, events[-1][0] if events else 0), sp)
+    _assert_same(program, events, budget, sp)
 
 
 @pytest.mark.slow
 @settings(max_examples=1000, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(program=_tree_programs, events=_events, budget=st.integers(1, 60_000), sp=_stacks)
 def test_tree_blocks_match_closures_long(program, events, budget, sp):
-    _assert_same(program, events, max(budget, events[-1][0] if events else 0), sp)
+    _assert_same(program, events, budget, sp)
 
 
 @pytest.mark.parametrize("engine", ENGINES)
