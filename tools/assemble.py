@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import argparse
 import functools
+import os
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -161,6 +162,9 @@ class Program:
     code_written: bytes = b""   # 1 where the code segment holds assembled bytes
     data_written: bytes = b""
     filename: str = "<source>"
+    # every file the assembly read: the source, then each INCLUDE/MACLIB file
+    # once, in the order first read -- all of them inputs no output may replace
+    sources: tuple = ()
 
     @property
     def code_size(self) -> int:
@@ -560,8 +564,13 @@ MAX_SOURCE_BYTES = 1 << 20         # no Z-80 source is larger (--max-source-byte
 
 class Assembler:
     def __init__(self, text: str, filename: str, defines: dict | None, org: int,
-                 data_org: int | None, include_dirs=None, max_source_bytes: int = MAX_SOURCE_BYTES):
+                 data_org: int | None, include_dirs=None, max_source_bytes: int = MAX_SOURCE_BYTES,
+                 include_root=None):
         self.filename = filename
+        # include_root: a folder no INCLUDE may leave (the lab's sources, which
+        # arrive over HTTP and must not read the rest of the disk); the main
+        # text's own INCLUDEs are looked up there when its name has no folder
+        self.include_root = None if include_root is None else os.path.realpath(include_root)
         self.lines = split_source_lines(text)
         self.include_dirs = [Path(d) for d in (include_dirs or [])]
         self.max_source_bytes = max_source_bytes
@@ -653,6 +662,7 @@ class Assembler:
         self.errors: dict[str, int] = {}   # message -> order (both passes, each once)
         self.sizes: dict[int, tuple | None] = {}  # statement -> (segment, bytes) in pass 1
         self.expanded_lines = 0
+        self.sources_read: dict[str, None] = {self.filename: None}   # ordered set
         self.final = False
         self.pass_()
         code_size = self.segments[CODE].size
@@ -964,14 +974,23 @@ class Assembler:
         if not name:
             raise AsmError(rest_col, "INCLUDE needs a file name")
         base = Path(self.position[0]).parent
+        if self.include_root is not None and not os.path.isabs(self.position[0]) \
+                and base == Path("."):
+            base = Path(self.include_root)
         candidates = [base / name] + [d / name for d in self.include_dirs]
         path = next((c for c in candidates if c.is_file()), candidates[0])
+        if self.include_root is not None:
+            real = os.path.realpath(path)
+            if os.path.commonpath([real, self.include_root]) != self.include_root:
+                raise AsmError(rest_col, f"INCLUDE {name}: outside the program's folder "
+                                         f"{self.include_root}; only files there may be included")
         if any(f.kind == "file" and f.filename == str(path) for f in self.frames):
             raise AsmError(rest_col, f"{path} includes itself")
         try:
             text = read_source(path, self.max_source_bytes)
         except UserError as exc:
             raise AsmError(rest_col, f"INCLUDE {exc}") from None
+        self.sources_read.setdefault(str(path), None)
         lines = [(str(path), i, t) for i, t in enumerate(split_source_lines(text), start=1)]
         self.push(Frame("file", str(path), lines, str(path), self.position))
 
@@ -1328,7 +1347,8 @@ class Assembler:
             symbols=symbols, entry=entry, data=bytes(images[DATA]), listing=self.listing,
             warnings=self.warnings, symbol_segments=symbol_segments,
             code_written=bytes(code_seg.written[:code_size]),
-            data_written=bytes(data_seg.written[:data_size]), filename=self.filename)
+            data_written=bytes(data_seg.written[:data_size]), filename=self.filename,
+            sources=tuple(self.sources_read))
 
 
 def _check_address(name: str, value) -> None:
@@ -1380,11 +1400,12 @@ def _encodings_taking(mnemonic: str, count: int) -> tuple:
 
 def assemble_source(text: str, filename: str = "<source>", defines: dict | None = None,
                     org: int = 0, data_org: int | None = None, include_dirs=None,
-                    max_source_bytes: int = MAX_SOURCE_BYTES) -> Program:
+                    max_source_bytes: int = MAX_SOURCE_BYTES, include_root=None) -> Program:
     """Assemble source text.  Raises UserError (``FILE:LINE:COL: message``;
-    :class:`AssemblyErrors` when there are several: every one, a line each)."""
+    :class:`AssemblyErrors` when there are several: every one, a line each).
+    ``include_root``: a folder no INCLUDE may resolve outside of (links followed)."""
     return Assembler(text, filename, defines, org, data_org, include_dirs,
-                     max_source_bytes).run()
+                     max_source_bytes, include_root).run()
 
 
 def assemble_file(path, defines: dict | None = None, org: int = 0,
@@ -1484,10 +1505,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--symbols", metavar="FILE", type=output_path, help="write the symbol table")
     parser.add_argument("-I", "--include", metavar="DIR", action="append", default=[],
                         help="a folder to search for INCLUDE files (after the including file's own)")
-    parser.add_argument("--compare", metavar="FILE",
+    parser.add_argument("--compare", metavar="FILE", type=input_path,
                         help="compare the flat image with FILE byte for byte and report the first "
-                             "difference (exit 1 if they differ); writes no output unless -o, "
-                             "--listing or --symbols is given")
+                             "difference (exit 1 if they differ, whatever else is written); "
+                             "writes no output unless -o, --listing or --symbols is given, "
+                             "and never over FILE itself")
     parser.add_argument("--max-source-bytes", metavar="N", default=MAX_SOURCE_BYTES,
                         help=f"refuse a source or INCLUDE file larger than N bytes "
                              f"(default {MAX_SOURCE_BYTES}, 1 MiB)")
@@ -1508,19 +1530,25 @@ def run_cli(args) -> int:
         start = org
     else:
         start = program.lowest_address()
+    # every file the assembly read (the source and each INCLUDE) and the
+    # --compare reference are inputs: no output may replace one of them
+    inputs = list(program.sources) + ([args.compare] if args.compare is not None else [])
+    writes = args.output is not None or bool(args.listing) or bool(args.symbols)
+    identical = True
     if args.compare is not None:
         from tools.compare import compare_images
 
         binary = read_limited(args.compare, 1 << 20)
         result = compare_images(program.flat_image(start), binary, start, program.source_line_at)
         print(f"{args.source} against {args.compare}: {result.report()}")
-        if args.output is None and not args.listing and not args.symbols:
-            return 0 if result.identical else 1
+        identical = result.identical
+        if not writes:
+            return 0 if identical else 1
     out = args.output or str(Path(args.source).with_suffix("." + args.format))
     named = [("-o", out)] + [(option, path) for option, path in
                              (("--listing", args.listing), ("--symbols", args.symbols)) if path]
     # the default output (SRC with the format's suffix) may be the source itself
-    check_outputs(named, inputs=[args.source])
+    check_outputs(named, inputs=inputs)
     if args.format == "bin":
         data = program.flat_image(start)
     else:
@@ -1532,7 +1560,8 @@ def run_cli(args) -> int:
         outputs.append((args.symbols, program.symbols_text().encode("utf-8")))
     for path, content in outputs:
         write_atomic(path, content)
-    return 0
+    # the outputs asked for are written either way; a mismatch is still exit 1
+    return 0 if identical else 1
 
 
 def parse_size_argument(name: str, text) -> int:

@@ -55,12 +55,16 @@ def build_session(args):
 
 def run(args) -> int:
     from emu.errors import UserError
-    from emu.ui.server import make_server, url_of
+    import os
+
+    from emu.ui.server import make_server, page_url
 
     if not 0 <= args.port <= 65535:
         raise UserError(f"--port {args.port}: choose 0..65535 (0: a free port)")
-    server = make_server(build_session(args), args.port)
-    url = url_of(server)
+    # sources loaded from the page may INCLUDE only from the program's folder
+    root = os.path.dirname(os.path.abspath(args.file)) if args.file else os.getcwd()
+    server = make_server(build_session(args), args.port, root=root)
+    url = page_url(server)
     print(f"mm5 lab: serving {url}  (Ctrl-C to stop)", flush=True)
     if not args.no_browser:
         import webbrowser

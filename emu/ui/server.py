@@ -8,7 +8,18 @@ needs.  Threads let a second tab (or a reload) be served while another
 request waits; one lock serialises everything that touches the session, so
 the emulation has exactly one state whatever the tabs do.
 
-The API (every answer is JSON; errors are ``{"error": "..."}`` with 400):
+Who may call the API: only the page this server printed the address of.
+Every API request carries the run's secret (``X-MM5-Token`` header, or
+``token=`` in the query of a GET), a random word made when the server starts
+and printed in the URL ``mm5 lab`` opens; the Host header must name this
+server (no DNS rebinding) and an Origin header, when the browser sends one,
+must be this server's own origin.  So another local process, or another
+site's page, can neither command the session nor read a listing (sources
+may INCLUDE files: the lab confines them to the program's folder too).
+The page and its four static files need no token: they hold no data.
+
+The API (every answer is JSON; errors are ``{"error": "..."}`` with 400;
+a missing or wrong token, Host or Origin is 403):
 
 * ``GET  /api/state[?since=V]``: the session's snapshot (``{"version": V}``
   alone when nothing changed since V: tabs poll it to follow one another);
@@ -28,7 +39,10 @@ Nothing here knows the machine: the session does.
 
 from __future__ import annotations
 
+import hmac
 import json
+import os
+import secrets
 import threading
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
@@ -46,15 +60,22 @@ STATIC_FILES = {"lab.html": "text/html; charset=utf-8", "lab.css": "text/css; ch
 RUN_SLICE_TSTATES = 30_000
 MAX_SLICE_TSTATES = 2_000_000
 MAX_BODY = 1 << 20
+LOCAL_HOSTS = ("127.0.0.1", "localhost")
+TOKEN_HEADER = "X-MM5-Token"
 
 
 class Lab:
     """The one session the server adapts, and the lock around it."""
 
-    def __init__(self, session: Session) -> None:
+    def __init__(self, session: Session, root: str | None = None,
+                 token: str | None = None) -> None:
         self.session = session
         self.lock = threading.Lock()
         self.generation = 1        # bumps when a new program is loaded
+        #: the folder a source loaded through the API may INCLUDE from
+        self.root = os.path.realpath(root if root is not None else os.getcwd())
+        #: the run's secret, required on every API call (see the module docstring)
+        self.token = token if token is not None else secrets.token_urlsafe(24)
 
     def state(self, since: int | None = None) -> dict:
         with self.lock:
@@ -123,7 +144,8 @@ class Lab:
             text = body.get("text")
             if not isinstance(text, str) or not text.strip():
                 raise UserError("no assembly source given")
-            session = Session.for_source(text=text, name=body.get("name") or "<lab>", **world)
+            session = Session.for_source(text=text, name=body.get("name") or "<lab>",
+                                         include_root=self.root, **world)
         elif kind == "basic":
             session = Session.for_basic(body.get("name") or "program.bas")
         else:
@@ -173,11 +195,43 @@ class Handler(BaseHTTPRequestHandler):
     def _json(self, status: int, value) -> None:
         self._send(status, json.dumps(value).encode(), "application/json")
 
+    def _host_ok(self) -> bool:
+        host = (self.headers.get("Host") or "").rsplit(":", 1)[0]
+        return host in LOCAL_HOSTS
+
+    def _origin_ok(self) -> bool:
+        """No Origin (a same-origin GET, a command-line client), or this
+        server's own: ``http://127.0.0.1:PORT`` / ``http://localhost:PORT``."""
+        origin = self.headers.get("Origin")
+        if origin is None:
+            return True
+        port = self.server.server_address[1]
+        return origin in {f"http://{host}:{port}" for host in LOCAL_HOSTS}
+
+    def _token_ok(self, query: dict) -> bool:
+        given = self.headers.get(TOKEN_HEADER) or query.get("token", [""])[0]
+        return hmac.compare_digest(given.encode(), self.lab.token.encode())
+
+    def _api_refusal(self, query: dict) -> str | None:
+        """Why an API request is refused (None: it may go on)."""
+        if not self._host_ok():
+            return "unknown host"
+        if not self._origin_ok():
+            return f"foreign origin {self.headers.get('Origin')!r}"
+        if not self._token_ok(query):
+            return "missing or wrong token: open the URL mm5 lab printed"
+        return None
+
     def do_GET(self):   # noqa: N802 - http.server's name
         url = urlparse(self.path)
         host = (self.headers.get("Host") or "").rsplit(":", 1)[0]
-        if host not in ("127.0.0.1", "localhost"):
+        if not self._host_ok():
             return self._json(HTTPStatus.FORBIDDEN, {"error": f"unknown host {host!r}"})
+        if url.path.startswith("/api/"):
+            query = parse_qs(url.query)
+            refusal = self._api_refusal(query)
+            if refusal is not None:
+                return self._json(HTTPStatus.FORBIDDEN, {"error": refusal})
         if url.path in ("/", "/index.html"):
             return self._static("lab.html")
         if url.path.startswith("/static/"):
@@ -185,7 +239,6 @@ class Handler(BaseHTTPRequestHandler):
         if url.path == "/favicon.ico":
             return self._static("favicon.svg")
         if url.path == "/api/state":
-            query = parse_qs(url.query)
             since = query.get("since", [None])[0]
             since = int(since) if since and since.isdigit() else None
             return self._json(HTTPStatus.OK, self.lab.state(since))
@@ -200,9 +253,8 @@ class Handler(BaseHTTPRequestHandler):
         naming this server (no DNS rebinding) and a JSON body, which another
         site's page cannot send without a CORS preflight this server never
         answers."""
-        host = (self.headers.get("Host") or "").rsplit(":", 1)[0]
         kind = (self.headers.get("Content-Type") or "").split(";")[0].strip()
-        return host in ("127.0.0.1", "localhost") and kind == "application/json"
+        return self._host_ok() and kind == "application/json"
 
     def do_POST(self):   # noqa: N802
         if urlparse(self.path).path != "/api/command":
@@ -210,6 +262,9 @@ class Handler(BaseHTTPRequestHandler):
         if not self._local_request():
             return self._json(HTTPStatus.FORBIDDEN,
                               {"error": "commands only as JSON from the lab's own page"})
+        refusal = self._api_refusal(parse_qs(urlparse(self.path).query))
+        if refusal is not None:
+            return self._json(HTTPStatus.FORBIDDEN, {"error": refusal})
         try:
             length = int(self.headers.get("Content-Length") or 0)
         except ValueError:
@@ -241,9 +296,12 @@ class LabServer(ThreadingHTTPServer):
         pass
 
 
-def make_server(session: Session, port: int = 0, host: str = "127.0.0.1") -> LabServer:
-    """A server on ``host:port`` (0: a free port) for ``session``; not started."""
-    lab = Lab(session)
+def make_server(session: Session, port: int = 0, host: str = "127.0.0.1",
+                root: str | None = None) -> LabServer:
+    """A server on ``host:port`` (0: a free port) for ``session``; not started.
+    ``root``: the folder sources loaded through the API may INCLUDE from
+    (default: the current folder)."""
+    lab = Lab(session, root)
     handler = type("LabHandler", (Handler,), {"lab": lab})
     try:
         server = LabServer((host, port), handler)
@@ -255,5 +313,11 @@ def make_server(session: Session, port: int = 0, host: str = "127.0.0.1") -> Lab
 
 
 def url_of(server: LabServer) -> str:
+    """The server's base URL (no token: the API refuses requests from it)."""
     host, port = server.server_address[:2]
     return f"http://{host}:{port}/"
+
+
+def page_url(server: LabServer) -> str:
+    """The page's URL with the run's token: what ``mm5 lab`` prints and opens."""
+    return f"{url_of(server)}?token={server.lab.token}"

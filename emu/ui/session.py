@@ -151,7 +151,10 @@ class Session:
 
     @classmethod
     def for_source(cls, path=None, *, text: str | None = None, org: int | None = None,
-                   name: str = "<lab>", boxes=(), world_file=None) -> "Session":
+                   name: str = "<lab>", boxes=(), world_file=None,
+                   include_root: str | None = None) -> "Session":
+        """``include_root``: the folder the source's INCLUDEs must stay in
+        (default: the source file's own folder, or the current one for text)."""
         if text is None:
             try:
                 with open(path, encoding="utf-8", errors="replace") as handle:
@@ -159,8 +162,13 @@ class Session:
             except OSError as exc:
                 raise UserError(f"{path}: cannot read it: {exc.strerror or exc}") from None
             name = str(path)
+            if include_root is None:
+                include_root = os.path.dirname(os.path.abspath(name))
+        if include_root is None:
+            include_root = os.getcwd()
         return cls(Spec("source", os.path.basename(name), {"text": text, "org": org,
-                                                             "name": name},
+                                                             "name": name,
+                                                             "include_root": include_root},
                         tuple(boxes), world_file))
 
     @classmethod
@@ -255,11 +263,11 @@ class Session:
         self._add_line(None, stub + 3, bytes((self.machine.memory.memory[stub + 3],)),
                        "        HALT                    ; back in ARMBASIC: @STEP done")
 
-    def _build_source(self, text, org=None, name="<lab>") -> None:
+    def _build_source(self, text, org=None, name="<lab>", include_root=None) -> None:
         from tools.assemble import assemble_source
 
         org = 0x4200 if org is None else org   # a /CMD program's usual origin
-        program = assemble_source(text, name, org=org)
+        program = assemble_source(text, name, org=org, include_root=include_root)
         self._new_machine()
         for address, data in program.load_segments():
             self.machine.load(address, data)

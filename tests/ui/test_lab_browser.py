@@ -12,6 +12,7 @@ import shutil
 
 import pytest
 
+from emu.ui.server import page_url
 from emu.ui.session import Session
 
 # In a parallel run (pytest -n auto --dist loadgroup, the README's command) these
@@ -40,7 +41,7 @@ def test_breakpoint_on_the_out_line_run_step_lamp_and_arm(page, lab_server, tmp_
     url, server = lab_server(Session.for_step(50, [21, 3]))
     errors = []
     page.on("pageerror", lambda exc: errors.append(str(exc)))
-    page.goto(url)
+    page.goto(page_url(server))
     page.wait_for_selector("#listing .line.current")
     assert "CALL    STEP" in page.text_content("#listing .line.current")
     page.click(OUT_LINE)
@@ -86,7 +87,7 @@ def test_tabs_reload_and_a_closed_tab_share_one_state(browser, lab_server):
     url, server = lab_server(Session.for_step(50, [200, 30]))
     first, second = browser.new_page(), browser.new_page()
     for p in (first, second):
-        p.goto(url)
+        p.goto(page_url(server))
         p.wait_for_selector("#listing .line.current")
     first.click("#btn-step")
     first.wait_for_function("document.getElementById('clock-t').textContent === '17'")
@@ -111,8 +112,8 @@ def test_tabs_reload_and_a_closed_tab_share_one_state(browser, lab_server):
 
 
 def test_assembly_program_and_the_screen(page, lab_server):
-    url, _ = lab_server(Session.for_step(50, [21, 3]))
-    page.goto(url)
+    url, server = lab_server(Session.for_step(50, [21, 3]))
+    page.goto(page_url(server))
     page.wait_for_selector("#listing .line.current")
     page.click("#btn-source")
     page.click("#btn-assemble")
@@ -127,8 +128,8 @@ def test_assembly_program_and_the_screen(page, lab_server):
 
 
 def test_the_worlds_boxes_in_both_views(page, lab_server):
-    url, _ = lab_server(Session.for_step(50, [21, 3], boxes=["A=8,-3,2,1,1,30"]))
-    page.goto(url)
+    url, server = lab_server(Session.for_step(50, [21, 3], boxes=["A=8,-3,2,1,1,30"]))
+    page.goto(page_url(server))
     page.wait_for_selector("#arm-top polygon.box")
     assert page.locator("#arm-side rect.box").count() == 1
     assert page.text_content("#arm-top") .count("A") >= 1

@@ -8,6 +8,7 @@ import re
 import signal
 import subprocess
 import sys
+import urllib.error
 import urllib.request
 
 from emu.cli import main
@@ -19,9 +20,16 @@ def test_lab_prints_a_free_port_serves_and_stops_on_ctrl_c():
                             env=dict(os.environ, PYTHONUNBUFFERED="1"))
     try:
         line = proc.stdout.readline()
-        m = re.match(r"mm5 lab: serving (http://127\.0\.0\.1:(\d+)/)", line)
+        m = re.match(r"mm5 lab: serving (http://127\.0\.0\.1:(\d+)/)\?token=([\w-]{24,}) ", line)
         assert m, line
-        with urllib.request.urlopen(m.group(1) + "api/state", timeout=30) as response:
+        # the printed URL carries the run's token; without it the API refuses
+        try:
+            urllib.request.urlopen(m.group(1) + "api/state", timeout=30)
+            raise AssertionError("the API answered without the token")
+        except urllib.error.HTTPError as exc:
+            assert exc.code == 403
+        with urllib.request.urlopen(m.group(1) + "api/state?token=" + m.group(3),
+                                    timeout=30) as response:
             state = json.loads(response.read())
         assert state["program"]["title"] == "@STEP 20,5" and state["pc"] == state["program"]["entry"]
     finally:

@@ -15,9 +15,15 @@ let generation = null;     // the listing's generation
 let running = false;       // a run in slices is in progress in this tab
 let stopWanted = false;
 
+// The run's secret from the URL mm5 lab printed; the server refuses any API
+// call without it (so no other local process or site can drive the session).
+const TOKEN = new URLSearchParams(location.search).get("token") || "";
+
 async function api(path, body) {
-  const options = body === undefined ? {} :
-    {method: "POST", headers: {"Content-Type": "application/json"}, body: JSON.stringify(body)};
+  const headers = {"X-MM5-Token": TOKEN};
+  const options = body === undefined ? {headers} :
+    {method: "POST", headers: {...headers, "Content-Type": "application/json"},
+     body: JSON.stringify(body)};
   const response = await fetch(path, options);
   const value = await response.json();
   if (!response.ok) throw new Error(value.error || response.statusText);
