@@ -2,7 +2,7 @@
 
 ``Z80(bus, engine="blocks")`` runs on this engine; ``engine="closures"`` on
 the per-instruction closures of emu/z80/cpu.py.  Both are generated from the
-same handler templates (``cpu.TEMPLATES``): this module writes no instruction
+same handler templates (``handlers.HANDLERS``): this module writes no instruction
 semantics of its own.  The design is described in docs/z80-core.md, "The
 block engine"; in short:
 
@@ -61,7 +61,7 @@ import re
 import time
 import types
 
-from emu.z80 import cpu as _cpu
+from emu.z80 import handlers as _handlers
 
 #: A block ends after this many instructions (longer straight-line code is
 #: split into consecutive blocks).
@@ -89,21 +89,15 @@ SUMMARISE_LOOPS = True
 #: (_drop_dead_stores).
 DROP_DEAD_STORES = True
 
-# (table, opcode) -> (mnemonic, template with its T-states filled in, params).
-# With the instruction spec (cpu.HANDLERS) the templates name their timing
-# and cpu._timing fills in the spec's numbers; before it, they hold literals.
-if hasattr(_cpu, "HANDLERS"):
-    _TEMPLATES = {key: (h.mnemonic, _cpu._timing(h.table, h.opcode, h.mnemonic, h.template).strip("\n"),
-                        h.params) for key, h in _cpu.HANDLERS.items()}
-else:
-    _TEMPLATES = _cpu.TEMPLATES.templates
+# (table, opcode) -> (mnemonic, template with its T-states filled in, params):
+# the templates name their timing and handlers._timing fills in the spec's numbers.
+_TEMPLATES = {key: (h.mnemonic, _handlers._timing(h.table, h.opcode, h.mnemonic, h.template).strip("\n"),
+                    h.params) for key, h in _handlers.HANDLERS.items()}
 
 
 def _tail_timing(text: str) -> str:
-    """The core tail's timing names as the spec's numbers (when there is a spec)."""
-    if hasattr(_cpu, "_TAIL_TIMING"):
-        return _cpu._TAIL_TIMING.sub(lambda m: str(_cpu._tail_timing()[m.group(0)]), text)
-    return text.replace("HALT_M1_TSTATES", "4")
+    """The core tail's timing names as the spec's numbers."""
+    return _handlers._TAIL_TIMING.sub(lambda m: str(_handlers._tail_timing()[m.group(0)]), text)
 
 # ---------------------------------------------------------------------------
 # Macro expansion: the closure engine's, with every memory write checked
@@ -121,7 +115,7 @@ _POP2 = re.compile(r"POP2\((\w+), (\w+)\)")
 
 
 def expand_checked(body: str, read_hooks: bool = True) -> str:
-    """``cpu._expand`` with WRITE/PUSH/PUSH2 stored directly only where
+    """``handlers._expand`` with WRITE/PUSH/PUSH2 stored directly only where
     ``direct`` says so (the bus's direct window, less every byte compiled
     code was built from: BlockCache keeps it); any other write goes through
     ``write_slow``, which honours the window, calls the bus, and invalidates
@@ -170,7 +164,7 @@ def expand_checked(body: str, read_hooks: bool = True) -> str:
                     f"{indent}    write_slow(sp, {low})"]
             continue
         out.append(line)
-    return _cpu._expand("\n".join(out))
+    return _handlers._expand("\n".join(out))
 
 
 # ---------------------------------------------------------------------------
@@ -179,7 +173,7 @@ def expand_checked(body: str, read_hooks: bool = True) -> str:
 
 # A prefix handler: some statements, then the next table's handler for the byte at PC+n.
 _DISPATCH = re.compile(r"(?P<pre>(?:.*\n)?)return (?P<table>\w+)_ops\[ARG\((?P<n>\d)\)\]\((?:ea)?\)", re.S)
-# An ignored DD/FD before an opcode that does not involve HL (cpu._fill_passthrough).
+# An ignored DD/FD before an opcode that does not involve HL (handlers._fill_passthrough).
 _PASSTHROUGH = re.compile(r"NEXT\(1\)\nt \+= 4\nn = base_(?P<op>[0-9A-F]{2})\(\)\nt -= 4\nreturn n \+ 4")
 _RETURN = re.compile(r"^(\s*)return (\d+)$", re.M)
 _PC_ASSIGN = re.compile(r"(?<![\w.])pc\s*=(?!=)")
@@ -1480,7 +1474,7 @@ def _sink(body: list[_Statement], i: int, store: _Statement, names: set, nested:
 
 
 # Every closure cell of the core a block may use.
-_BLOCK_CELLS = frozenset(_cpu._CELLS) | {
+_BLOCK_CELLS = frozenset(_handlers._CELLS) | {
     "memory", "bus_read", "bus_write", "io_read", "io_write", "code_map", "invalidate", "run_singles",
     "direct", "direct2", "write_slow",
 }
@@ -1814,7 +1808,7 @@ class BlockCache:
 
 # ---------------------------------------------------------------------------
 # The block engine's core: the closure core with checked writes, whose run()
-# and step() (cpu._CORE_TAIL's, one instruction-boundary logic for both
+# and step() (handlers._CORE_TAIL's, one instruction-boundary logic for both
 # engines) dispatch blocks through _TAIL_SLOTS; _BLOCK_CORE goes before run().
 # ---------------------------------------------------------------------------
 
@@ -1865,7 +1859,7 @@ _BLOCK_CORE = '''
 
 # The block engine's parts of the core tail's run() and step() (the
 # instruction-boundary logic around them is the closure engine's, written
-# once in cpu._CORE_TAIL; cpu._TAIL_SLOTS are the closure engine's parts).
+# once in handlers._CORE_TAIL; handlers._TAIL_SLOTS are the closure engine's parts).
 _TAIL_SLOTS = {
     "run entry": ("cache.check_bus()\ncache.sync(memory)\n"
                   "if not blocks:\n    blocks[:] = [block_miss] * 0x10000"),
@@ -1885,20 +1879,20 @@ def _generate() -> str:
     for (table, opcode), (mnemonic, body, params) in _TEMPLATES.items():
         name = f"{table}_{opcode:02X}"
         code = expand_checked(body)
-        cells = [cell for cell, pattern in _cpu._CELL_RES if pattern.search(code)]
+        cells = [cell for cell, pattern in _handlers._CELL_RES if pattern.search(code)]
         lines = [f"    def {name}({params}):", f"        # {mnemonic}"]
         if cells:
             lines.append("        nonlocal " + ", ".join(cells))
         lines.extend("        " + line for line in code.split("\n"))
         defs.append("\n".join(lines))
     tables = []
-    for table in _cpu._TABLES:
+    for table in _handlers._TABLES:
         lines = [f"    {table}_ops = ["]
         for opcode in range(256):
             lines.append(f"        {table}_{opcode:02X},  # {opcode:02X} {_TEMPLATES[(table, opcode)][0]}")
         lines.append("    ]")
         tables.append("\n".join(lines))
-    tail = _cpu.fill_tail(_cpu._CORE_TAIL, _TAIL_SLOTS)
+    tail = _handlers.fill_tail(_handlers._CORE_TAIL, _TAIL_SLOTS)
     names = ", ".join(sorted(_BLOCK_CELLS))
     begin = tail.index("    def run(until):")
     tail = tail[:begin] + _BLOCK_CORE.lstrip("\n") + _CELL_HOLDER.format(names=names) + "\n" + tail[begin:]
@@ -1911,11 +1905,11 @@ def _generate() -> str:
         raise AssertionError("the core tail's refresh_bus is not what the block engine expects")
     tail = tail.replace(window, window + "        cache.set_window(write_floor, write_ceiling)\n", 1)
     tail = _tail_timing(expand_checked(tail))
-    return "\n".join([_cpu._CORE_HEAD, *defs, *tables, tail]) + "\n"
+    return "\n".join([_handlers._CORE_HEAD, *defs, *tables, tail]) + "\n"
 
 
 GENERATED_SOURCE = _generate()
-_block_globals = dict(_cpu._namespace)
+_block_globals = dict(_handlers._namespace)
 _block_globals.pop("build", None)
 _block_globals["BlockCache"] = BlockCache
 exec(compile(GENERATED_SOURCE, "<emu.z80.blocks generated core>", "exec"), _block_globals)
