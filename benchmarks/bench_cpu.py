@@ -22,20 +22,20 @@ from emu.z80.bus import FlatBus
 from emu.z80.cpu import ENGINES
 
 PEERS = (*ENGINES, "skoolkit")
-# The block engine with its counted-loop summary off (blocks.SUMMARISE_LOOPS):
-# the delay loop run pass by pass, beside the summarised figure.
+# The block engine with its counted-loop summary off (the pass
+# "summarise_loops" of blocks.BlockOptions): the delay loop run pass by
+# pass, beside the summarised figure.
 UNSUMMARISED = "blocks-unsummarised"
 LOOP_PEERS = (*ENGINES, UNSUMMARISED, "skoolkit")
 
 
-def _engine(name: str, monkeypatch) -> str:
-    """The Z80 engine for a benchmark row (the unsummarised row is 'blocks'
-    with blocks.SUMMARISE_LOOPS off for the row)."""
+def _engine(name: str):
+    """The Z80 engine and block options for a benchmark row (the
+    unsummarised row is 'blocks' with the counted-loop summary off)."""
     if name == UNSUMMARISED:
         from emu.z80 import blocks
-        monkeypatch.setattr(blocks, "SUMMARISE_LOOPS", False)
-        return "blocks"
-    return name
+        return "blocks", blocks.DEFAULT_OPTIONS.without("summarise_loops")
+    return name, None
 
 
 def _skoolkit():
@@ -79,7 +79,7 @@ ZEXDOC_PREFIX_TSTATES = 200_000_000
 
 @pytest.mark.parametrize("engine", LOOP_PEERS)
 def test_delay_loop(benchmark, record_speed, engine, monkeypatch):
-    engine = _engine(engine, monkeypatch)
+    engine, options = _engine(engine)
     if engine == "skoolkit":
         Simulator = _skoolkit()
 
@@ -99,7 +99,7 @@ def test_delay_loop(benchmark, record_speed, engine, monkeypatch):
         def setup():
             bus = FlatBus()
             bus.memory[DELAY_LOOP_ORG:DELAY_LOOP_ORG + len(DELAY_LOOP)] = DELAY_LOOP
-            cpu = Z80(bus, engine=engine)
+            cpu = Z80(bus, engine=engine, block_options=options)
             cpu.set_state({"pc": DELAY_LOOP_ORG, "sp": 0xFFFF, "tstates": 0})
             cpus.append(cpu)
             return (cpu,), {}
@@ -204,7 +204,7 @@ class _SkoolkitPorts:
 
 @pytest.mark.parametrize("engine", LOOP_PEERS)
 def test_table17_driver_step(benchmark, record_speed, engine, monkeypatch):
-    engine = _engine(engine, monkeypatch)
+    engine, options = _engine(engine)
     import asm
     from emu.z80.cpu import Z80
     from tools.assemble import assemble_file
@@ -229,7 +229,7 @@ def test_table17_driver_step(benchmark, record_speed, engine, monkeypatch):
             ports = _SkoolkitPorts()
             sim.set_tracer(ports)
             return (sim, ports), {}
-        cpu = Z80(bus, engine=engine)
+        cpu = Z80(bus, engine=engine, block_options=options)
         cpu.set_state({"pc": symbols["STEP"], "sp": stack, "tstates": 0})
         cpus.append(cpu)
         return (cpu, bus), {}

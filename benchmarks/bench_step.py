@@ -44,7 +44,7 @@ def full_range_move(engine=None):
 def test_full_range_move_all_six_motors(benchmark, record_speed, engine, monkeypatch):
     if engine == "blocks-unsummarised":      # the delay loop run pass by pass
         from emu.z80 import blocks
-        monkeypatch.setattr(blocks, "SUMMARISE_LOOPS", False)
+        monkeypatch.setattr(blocks, "DEFAULT_OPTIONS", blocks.DEFAULT_OPTIONS.without("summarise_loops"))
         engine = "blocks"
     # One warm-up round first: the process's first move also pays for building the
     # block engine's core, assembling Table 17 and compiling its blocks (reported
@@ -88,7 +88,7 @@ def test_full_range_move_cpu_side(benchmark, record_speed, engine, monkeypatch):
     the driver and the card, timed without building the runner."""
     if engine == "blocks-unsummarised":
         from emu.z80 import blocks
-        monkeypatch.setattr(blocks, "SUMMARISE_LOOPS", False)
+        monkeypatch.setattr(blocks, "DEFAULT_OPTIONS", blocks.DEFAULT_OPTIONS.without("summarise_loops"))
         engine = "blocks"
     from emu.armbasic import compensate_hand, delay_to_cont
 

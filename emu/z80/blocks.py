@@ -17,7 +17,7 @@ block engine"; in short:
   It ends at an instruction whose next PC is known only at run time (RET,
   JP (HL)...), one that may end the run (HALT, EI, RETN/RETI), a branch back
   to its own start (then it loops), an address already in it, or
-  ``MAX_BLOCK_INSTRUCTIONS``.  Its source is the instructions' templates one
+  ``BlockOptions.max_block_instructions``.  Its source is the instructions' templates one
   after another, with the operand bytes, the displacement and PC as literals
   (they were read from memory when the block was compiled), the T-state
   count and the instruction counter ``r`` kept as offsets from the block's
@@ -56,38 +56,83 @@ block engine"; in short:
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import re
 import time
 import types
+from dataclasses import dataclass
 
 from emu.z80 import handlers as _handlers
 
-#: A block ends after this many instructions (longer straight-line code is
-#: split into consecutive blocks).
-MAX_BLOCK_INSTRUCTIONS = 64
-#: A block's tree holds at most this many instructions in all (a tail that
-#: both arms of a branch share counts once per arm); past it, taken
-#: branches are side exits.
-MAX_TREE_INSTRUCTIONS = 96
-#: Taken branches followed on one path of a block.
-MAX_FORKS = 4
-#: Taken branches back into a path (an inner loop's back edge, as the CRC
-#: routine's JP NZ,CRCLP in ZEXDOC) followed on one path: the loop's next
-#: pass is unrolled into the tree.  Each counts as a fork too.
-MAX_UNROLLS = 3
+#: The passes a block's code goes through, in the order they run (each can
+#: be switched off in BlockOptions.passes):
+#:   summarise_loops  counted loops fast-forwarded exactly (_loop_summary);
+#:   unroll_loops     an inner loop's back edge followed as the next pass,
+#:                    up to max_unrolls times on a path (block_instructions);
+#:   q_marker         Q's marker stored only where it is seen (_drop_unseen_q);
+#:   dead_stores      stores to Q's marker, WZ and F the block overwrites
+#:                    unread dropped (_drop_dead_stores);
+#:   virtual_sp       SP as the cell plus an offset known on the path (_virtual_sp);
+#:   known_pairs      pairs set to literals folded, EA not recomputed (_known_pairs);
+#:   sink_wz          WZ stored only where it can be seen (_sink_wz).
+PASSES = ("summarise_loops", "unroll_loops", "q_marker", "dead_stores", "virtual_sp", "known_pairs",
+          "sink_wz")
+
+
+@dataclass(frozen=True)
+class BlockOptions:
+    """How blocks are built: the passes that are on and the limits of a block.
+
+    Given to each CPU (``Z80(bus, engine="blocks", block_options=...)``) and
+    part of the code cache's key, so two option sets never share a compiled
+    code object.
+
+    ``passes``: the names (of PASSES) that are on.  ``max_block_instructions``:
+    a path ends after this many instructions (longer straight-line code is
+    split into consecutive blocks).  ``max_tree_instructions``: a block's tree
+    holds at most this many in all (a tail both arms of a branch share counts
+    once per arm); past it, taken branches are side exits.  ``max_forks``:
+    taken branches followed on one path.  ``max_unrolls``: taken branches
+    back into a path (an inner loop's back edge, as the CRC routine's JP
+    NZ,CRCLP in ZEXDOC) followed on one path, each counting as a fork too."""
+
+    passes: tuple = PASSES
+    max_block_instructions: int = 64
+    max_tree_instructions: int = 96
+    max_forks: int = 4
+    max_unrolls: int = 3
+
+    def __post_init__(self) -> None:
+        unknown = set(self.passes) - set(PASSES)
+        if unknown:
+            raise ValueError(f"unknown block passes {sorted(unknown)}: choose from {', '.join(PASSES)}")
+        # one spelling per set of passes: PASSES order, no repeats
+        object.__setattr__(self, "passes", tuple(p for p in PASSES if p in self.passes))
+
+    def on(self, name: str) -> bool:
+        """Whether pass ``name`` is on."""
+        if name not in PASSES:
+            raise KeyError(name)
+        return name in self.passes
+
+    def without(self, *names: str) -> "BlockOptions":
+        """These options with the passes ``names`` off."""
+        for name in names:
+            if name not in PASSES:
+                raise KeyError(name)
+        return dataclasses.replace(self, passes=tuple(p for p in self.passes if p not in names))
+
+
+#: The options a CPU gets when it is given none.
+DEFAULT_OPTIONS = BlockOptions()
+
 #: Compiled blocks kept per CPU; reaching it flushes the CPU's cache.
 MAX_LIVE_BLOCKS = 8192
 #: Code objects kept module-wide (shared by every CPU), oldest evicted first.
 MAX_CODE_OBJECTS = 16384
 #: Writes into compiled code at one address before it counts as volatile.
 VOLATILE_AFTER = 2
-#: Counted loops (the delay loop, DJNZ to itself) fast-forwarded exactly; see
-#: _loop_summary.  The benchmarks turn it off to show the plain loop's speed.
-SUMMARISE_LOOPS = True
-#: Stores to Q's marker, WZ and F that the block overwrites unread dropped
-#: (_drop_dead_stores).
-DROP_DEAD_STORES = True
 
 # (table, opcode) -> (mnemonic, template with its T-states filled in, params):
 # the templates name their timing and handlers._timing fills in the spec's numbers.
@@ -457,7 +502,7 @@ _COUNTED_LAST = {(): ("DJNZ e",)}
 _NZ_BRANCHES = ("JR NZ,e", "JP NZ,nn")
 
 
-def _loop_summary(start: int, instrs: list[Instruction], pre_total: int) -> list[str]:
+def _loop_summary(start: int, instrs: list[Instruction], pre_total: int, options: BlockOptions) -> list[str]:
     """The source that fast-forwards a counted loop, or [] if the block is not one.
 
     A block that is one of the idioms of _COUNTED_BODIES (the delay loop
@@ -472,7 +517,7 @@ def _loop_summary(start: int, instrs: list[Instruction], pre_total: int) -> list
     code below then runs that last pass as it always does, so the run ends,
     and the flags, Q and WZ are left, exactly as without this
     (tests/z80/test_blocks.py runs both against the closure engine)."""
-    if not SUMMARISE_LOOPS:
+    if not options.on("summarise_loops"):
         return []
     last = instrs[-1]
     body = tuple(ins.mnemonic for ins in instrs[:-1])
@@ -802,7 +847,7 @@ def _signature(steps: list[Step]) -> tuple:
                  for s in steps)
 
 
-def block_source(start: int, instrs, loop_allowed: bool) -> str:
+def block_source(start: int, instrs, loop_allowed: bool, options: BlockOptions = DEFAULT_OPTIONS) -> str:
     """The Python source of ``def blk():`` running ``instrs`` from ``start``
     (a Block from block_instructions, or a plain list: one straight path)."""
     tree = getattr(instrs, "tree", None)
@@ -818,11 +863,11 @@ def block_source(start: int, instrs, loop_allowed: bool) -> str:
     ind = ""
     if loop:
         if not _forks(tree):
-            out += _loop_summary(start, [s.ins for s in tree], pre_max)
+            out += _loop_summary(start, [s.ins for s in tree], pre_max, options)
         out.append("while True:")
         ind = "    "
-    _emit_path(out, tree, ind, 0, 0, 0, start, loop, pre_max)
-    return _post_passes("\n".join(line for line in out if line is not None))
+    _emit_path(out, tree, ind, 0, 0, 0, start, loop, pre_max, options)
+    return _post_passes("\n".join(line for line in out if line is not None), options)
 
 
 def _arm_lines(out: list, here: str) -> int:
@@ -911,7 +956,7 @@ def _back_edge(indent: str, start: int, tstates: int, count: int, prefixes: int,
 
 
 def _emit_path(out: list, steps: list[Step], ind: str, offset: int, k0: int, prefixes: int,
-               start: int, loop: bool, pre_max: int) -> None:
+               start: int, loop: bool, pre_max: int, options: BlockOptions) -> None:
     """One path of the tree from T-state ``offset`` and instruction ``k0``
     of the pass, with ``prefixes`` prefix M1s not yet added to r_extra."""
     ranges = []         # each non-final instruction's lines in out (_drop_dead_stores)
@@ -943,7 +988,7 @@ def _emit_path(out: list, steps: list[Step], ind: str, offset: int, k0: int, pre
 
             def follow(here, to, step=step, k=k, prefixes=prefixes):
                 if step.taken:
-                    _emit_path(out, step.taken, here, to, k + 1, prefixes, start, loop, pre_max)
+                    _emit_path(out, step.taken, here, to, k + 1, prefixes, start, loop, pre_max, options)
                 else:
                     out.extend(_back_edge(here, start, to, k + 1, prefixes, loop, pre_max))
         else:
@@ -965,8 +1010,9 @@ def _emit_path(out: list, steps: list[Step], ind: str, offset: int, k0: int, pre
             out += _exit(inner + "    ", ins.next, offset, k + 1, prefixes)
         if not last:
             ranges.append((begin, len(out), forked))
-    if DROP_DEAD_STORES:
+    if options.on("q_marker"):
         _drop_unseen_q(out, ranges, ind)
+    if options.on("dead_stores"):
         # again while it drops more: a store is dead only once the next
         # writer's own read of the name has gone (XOR sets F, RRCA's F
         # store reads it, POP AF overwrites both)
@@ -1052,17 +1098,6 @@ def _emit_final(out: list, last: Instruction, ind: str, pre_total: int, n: int, 
 #   _known_pairs  register pairs set to literals folded, EA not recomputed,
 #   _sink_wz      WZ stored only where it can be seen.
 # They share one parse of the source into statements (_statements).
-
-#: SP kept as the SP cell plus an offset known at compile time along each
-#: path, written back only where something can see it (_virtual_sp).
-VIRTUAL_SP = True
-#: Pairs whose registers a path set to literals folded into one literal, and
-#: an effective address the path already holds not computed again (_known_pairs).
-KNOWN_PAIRS = True
-#: A store to WZ moved down its path to where WZ can be seen: before an
-#: exit, a read, or a change to what its value is made of; gone where
-#: the path sets WZ again first (_sink_wz).
-SINK_WZ = True
 
 _EXIT_STATEMENT = re.compile(r"(?:return\b.*|continue)")
 _INLINE_COMPOUND = re.compile(r"(?P<head>(?:if|elif|else|while)\b[^:]*:) (?P<body>.+)")
@@ -1152,20 +1187,20 @@ def _statements(lines: list[str], begin: int, end: int) -> list[_Statement]:
     return out
 
 
-def _post_passes(source: str) -> str:
+def _post_passes(source: str, options: BlockOptions) -> str:
     """``source`` through the passes that are on."""
-    if not (VIRTUAL_SP or KNOWN_PAIRS or SINK_WZ):
+    if not (options.on("virtual_sp") or options.on("known_pairs") or options.on("sink_wz")):
         return source
     lines = source.split("\n")
     body = _statements(lines, 0, len(lines))
-    if VIRTUAL_SP:
+    if options.on("virtual_sp"):
         try:
             body = _virtual_sp(body, 0)[0]
         except _NoVirtualSp:
             pass
-    if KNOWN_PAIRS:
+    if options.on("known_pairs"):
         body = _known_pairs(body, _Facts())
-    if SINK_WZ:
+    if options.on("sink_wz"):
         _sink_wz(body)
     out: list[str] = []
     for statement in body:
@@ -1483,11 +1518,12 @@ _NAME = re.compile(r"\b[A-Za-z_]\w*\b")
 _code_objects: dict[tuple, types.CodeType] = {}
 
 
-def _compile_block(start: int, instrs: list[Instruction], loop_allowed: bool, key: tuple) -> types.CodeType:
+def _compile_block(start: int, instrs: list[Instruction], loop_allowed: bool, key: tuple,
+                   options: BlockOptions) -> types.CodeType:
     code = _code_objects.get(key)
     if code is not None:
         return code
-    body = block_source(start, instrs, loop_allowed)
+    body = block_source(start, instrs, loop_allowed, options)
     names = sorted(_BLOCK_CELLS & set(_NAME.findall(body)))
     lines = ["def factory():"]
     if names:
@@ -1507,25 +1543,27 @@ def _compile_block(start: int, instrs: list[Instruction], loop_allowed: bool, ke
 
 
 def block_instructions(memory, pc: int, volatile=lambda ins: False,
-                       read_hooks: bool = True) -> Block:
+                       read_hooks: bool = True, options: BlockOptions = DEFAULT_OPTIONS) -> Block:
     """The block starting at ``pc``, as a tree of paths (Block.tree).
 
     A path follows the code through jumps and calls to literal targets, and
     past conditional branches: where the branch is taken, the path forks
     (its taken arm is followed as a nested path, the tail both arms share
-    duplicated) while the tree has room (MAX_TREE_INSTRUCTIONS, MAX_FORKS on
-    a path), else the taken path is a side exit.  RET, and RET cc taken,
+    duplicated) while the tree has room (``options``: max_tree_instructions,
+    max_forks on a path), else the taken path is a side exit.  RET, and RET cc taken,
     go on at the return address a CALL earlier on the path pushed (guarded
     at run time: see Step).  A path ends at an instruction that ends blocks,
     a branch back to ``pc`` (the block then loops), an address already on
     the path, a volatile instruction (not included), or
-    MAX_BLOCK_INSTRUCTIONS on the path."""
+    max_block_instructions on the path."""
     block = Block()
-    budget = [MAX_TREE_INSTRUCTIONS]
+    budget = [options.max_tree_instructions]
+    max_length, max_forks = options.max_block_instructions, options.max_forks
+    max_unrolls = options.max_unrolls if options.on("unroll_loops") else 0
 
     def path(addr: int, on_path: set, forks: int, rets: tuple, length: int, unrolls: int = 0) -> list[Step]:
         steps: list[Step] = []
-        while length < MAX_BLOCK_INSTRUCTIONS and budget[0] > 0:
+        while length < max_length and budget[0] > 0:
             ins = decode(memory, addr, read_hooks)
             if volatile(ins):
                 break
@@ -1543,7 +1581,7 @@ def block_instructions(memory, pc: int, volatile=lambda ins: False,
                     step.ret_to = to
                     step.back = True       # back to the block's start: it loops
                     break
-                if to in on_path or length >= MAX_BLOCK_INSTRUCTIONS or budget[0] <= 0:
+                if to in on_path or length >= max_length or budget[0] <= 0:
                     break
                 step.ret_to = to
                 rets = rets[:-1]
@@ -1553,7 +1591,7 @@ def block_instructions(memory, pc: int, volatile=lambda ins: False,
                 break                  # the back edge of a loop: last, so the block loops
             if ins.kind == "branch" and pc in ins.targets:
                 break
-            if (ins.kind == "branch" and forks < MAX_FORKS and budget[0] > 1
+            if (ins.kind == "branch" and forks < max_forks and budget[0] > 1
                     and (ins.next not in on_path or ins.next == pc)):
                 taken = _taken_return(ins)
                 to = None
@@ -1563,7 +1601,7 @@ def block_instructions(memory, pc: int, volatile=lambda ins: False,
                         to = rets[-1]
                 elif taken is not None and taken[1] not in on_path:
                     to = taken[1]
-                elif taken is not None and taken[1] != pc and unrolls < MAX_UNROLLS:
+                elif taken is not None and taken[1] != pc and unrolls < max_unrolls:
                     to = taken[1]           # an inner loop: its next pass, on a path of its own
                     unrolled = True
                 if to is not None:
@@ -1619,6 +1657,7 @@ class BlockCache:
         self.owners: dict[int, set] = {}
         self.memory = None
         self.read_hooks = True      # compiled for a bus with a hooked read range (check_bus)
+        self.options = DEFAULT_OPTIONS  # how blocks are built (build() sets it); in the code key
         # statistics (Z80.block_stats())
         self.compiled = 0
         self.compile_seconds = 0.0
@@ -1636,7 +1675,7 @@ class BlockCache:
 
     def compile_block(self, pc: int):
         memory = self.cells["memory"].cell_contents
-        instrs = block_instructions(memory, pc, self._volatile, self.read_hooks)
+        instrs = block_instructions(memory, pc, self._volatile, self.read_hooks, self.options)
         if not instrs:
             self.blocks[pc] = self.interp_one
             return self.interp_one
@@ -1657,9 +1696,9 @@ class BlockCache:
         addrs = [x for ins in instrs for x in ins.addrs]
         loop_allowed = kind == 0
         tree = getattr(instrs, "tree", None)
-        key = (start, loop_allowed, SUMMARISE_LOOPS, DROP_DEAD_STORES, self.read_hooks,
+        key = (start, loop_allowed, self.options, self.read_hooks,
                None if tree is None else _signature(tree), bytes(memory[x] for x in addrs))
-        code = _compile_block(start, instrs, loop_allowed, key)
+        code = _compile_block(start, instrs, loop_allowed, key, self.options)
         cells = self.cells
         fn = types.FunctionType(code, _block_globals, code.co_name, None,
                                 tuple(cells[name] for name in code.co_freevars))
@@ -1899,7 +1938,8 @@ def _generate() -> str:
     marker = '\n    return {\n        "run": run,'
     if marker not in tail:
         raise AssertionError("the core tail's result dict is not where the block engine expects it")
-    tail = tail.replace(marker, '\n    return {\n        "block_stats": cache.stats, "release": cache.release, "run": run,')
+    tail = tail.replace(marker, '\n    return {\n        "block_stats": cache.stats, "release": cache.release,'
+                        ' "block_cache": cache, "run": run,')
     window = '        write_ceiling = getattr(bus, "write_ceiling", 0x10000)\n'
     if window not in tail:
         raise AssertionError("the core tail's refresh_bus is not what the block engine expects")
@@ -1913,7 +1953,18 @@ _block_globals = dict(_handlers._namespace)
 _block_globals.pop("build", None)
 _block_globals["BlockCache"] = BlockCache
 exec(compile(GENERATED_SOURCE, "<emu.z80.blocks generated core>", "exec"), _block_globals)
-build = _block_globals["build"]
+_build_core = _block_globals["build"]
+
+
+def build(bus, options: BlockOptions | None = None) -> dict:
+    """The block engine's core for ``bus`` (the closure core's dict, plus
+    ``block_stats``, ``release`` and ``block_cache``), building its blocks
+    with ``options`` (DEFAULT_OPTIONS when None)."""
+    if options is not None and not isinstance(options, BlockOptions):
+        raise TypeError(f"block options must be a BlockOptions, not {type(options).__name__}")
+    core = _build_core(bus)
+    core["block_cache"].options = DEFAULT_OPTIONS if options is None else options
+    return core
 
 
 if __name__ == "__main__":

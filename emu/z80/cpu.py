@@ -15,12 +15,15 @@ generated source.
 
 from __future__ import annotations
 
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 from emu.z80.bus import Bus
 from emu.z80.handlers import (  # noqa: F401  (the interface for other engines, as before)
     GENERATED_SOURCE, HANDLERS, MNEMONICS, Handler, _build,
 )
+
+if TYPE_CHECKING:
+    from emu.z80 import blocks
 
 
 # ---------------------------------------------------------------------------
@@ -57,6 +60,9 @@ class Z80:
     """A Z-80 attached to ``bus`` (see emu/z80/bus.py).
 
     engine: "closures" or "blocks" (see ENGINES); None means DEFAULT_ENGINE.
+    block_options: how the blocks engine builds its blocks (a
+    blocks.BlockOptions: the passes that are on, the limits); None means
+    blocks.DEFAULT_OPTIONS.
 
     tstates: T-states since construction (settable); halted: in HALT.
     step() -> T-states of one instruction, interrupt response or HALT NOP.
@@ -69,10 +75,13 @@ class Z80:
     nmi(): an NMI edge.
     """
 
-    def __init__(self, bus: Bus, engine: str | None = None) -> None:
+    def __init__(self, bus: Bus, engine: str | None = None,
+                 block_options: blocks.BlockOptions | None = None) -> None:
         self.bus = bus
         engine = DEFAULT_ENGINE if engine is None else engine
         if engine == "closures":
+            if block_options is not None:
+                raise ValueError("block_options are for the blocks engine")
             core = _build(bus)
         elif engine == "blocks":
             # Imported here to guard start-up cost: generating and compiling
@@ -80,7 +89,7 @@ class Z80:
             # on the closure engine (or one that only reads HANDLERS) should
             # not pay.  blocks does not import this module: no circle.
             from emu.z80 import blocks
-            core = blocks.build(bus)
+            core = blocks.build(bus, block_options)
         else:
             raise ValueError(f"Z80 engine {engine!r} is unknown: choose one of {', '.join(ENGINES)}")
         self.engine = engine

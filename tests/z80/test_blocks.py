@@ -40,20 +40,20 @@ class _NmiBus(FlatBus):
             self.cpu.nmi()
 
 
-def _machine(engine: str, program: bytes, org: int = ORG, sp: int = STACK):
+def _machine(engine: str, program: bytes, org: int = ORG, sp: int = STACK, options=None):
     bus = _NmiBus(io_read=_io_read)
     bus.memory[org:org + len(program)] = program
     # IM 1 handler: EI; RET.  NMI handler: RETN.
     bus.memory[0x38:0x3A] = bytes([0xFB, 0xC9])
     bus.memory[0x66:0x68] = bytes([0xED, 0x45])
-    cpu = bus.cpu = Z80(bus, engine=engine)
+    cpu = bus.cpu = Z80(bus, engine=engine, block_options=options if engine == "blocks" else None)
     cpu.set_state({"pc": org, "sp": sp, "im": 1})
     return cpu, bus
 
 
-def _play(engine: str, program: bytes, events, budget: int, sp: int = STACK):
+def _play(engine: str, program: bytes, events, budget: int, sp: int = STACK, options=None):
     """Run ``program`` through ``events`` [(tstate, action)], then to ``budget``."""
-    cpu, bus = _machine(engine, program, sp=sp)
+    cpu, bus = _machine(engine, program, sp=sp, options=options)
     log = []
     for when, action in events:
         if action == "step":
@@ -73,10 +73,11 @@ def _play(engine: str, program: bytes, events, budget: int, sp: int = STACK):
     return cpu.get_state(), bytes(bus.memory), bus.io_writes, bus.io_reads, log
 
 
-def _assert_same(program, events, budget, sp=STACK):
-    """Both engines through ``events``, then to ``budget`` or the last event if that is later."""
+def _assert_same(program, events, budget, sp=STACK, options=None):
+    """Both engines through ``events``, then to ``budget`` or the last event
+    if that is later; the block engine with ``options`` (BlockOptions)."""
     budget = max(budget, events[-1][0] if events else 0)
-    results = {engine: _play(engine, program, events, budget, sp) for engine in ENGINES}
+    results = {engine: _play(engine, program, events, budget, sp, options) for engine in ENGINES}
     closures, block = results["closures"], results["blocks"]
     for name, a, b in zip(("state", "memory", "io writes", "io reads", "runs"), closures, block):
         if name == "memory" and a != b:
@@ -548,15 +549,12 @@ def test_counted_loop_is_summarised_and_exact():
     instrs = blocks.block_instructions(memory, ORG + 3)
     assert "a counted loop" in blocks.block_source(ORG + 3, instrs, True)
     states = []
-    for engine, summarise in (("closures", True), ("blocks", True), ("blocks", False)):
+    plain = blocks.DEFAULT_OPTIONS.without("summarise_loops")
+    for engine, options in (("closures", None), ("blocks", None), ("blocks", plain)):
         blocks._code_objects.clear()
         blocks._decoded.clear()
-        blocks.SUMMARISE_LOOPS = summarise
-        try:
-            cpu, _ = _machine(engine, program)
-            assert cpu.run(10**8) == "halt"
-        finally:
-            blocks.SUMMARISE_LOOPS = True
+        cpu, _ = _machine(engine, program, options=options)
+        assert cpu.run(10**8) == "halt"
         states.append(cpu.get_state())
     assert states[0] == states[1] == states[2]
     assert states[0]["tstates"] == 10 + 65536 * 26 - 5 + 4
@@ -875,6 +873,36 @@ def test_tree_blocks_match_closures_long(program, events, budget, sp):
     _assert_same(program, events, budget, sp)
 
 
+# Each pass switched off in turn: the engine must be exact with any set of
+# passes (a pass must not lean on another having run).  The default set
+# draws the pass to switch off; the slow set runs every one of them.
+_PASS_OFF = st.sampled_from(blocks.PASSES).map(blocks.DEFAULT_OPTIONS.without)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(program=st.one_of(_programs, _tree_programs), events=_events, budget=st.integers(1, 60_000),
+       sp=_stacks, options=_PASS_OFF)
+def test_blocks_with_a_pass_off_match_closures(program, events, budget, sp, options):
+    _assert_same(program, events, budget, sp, options)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("off", blocks.PASSES)
+@settings(max_examples=250, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(program=st.one_of(_programs, _tree_programs), events=_events, budget=st.integers(1, 60_000),
+       sp=_stacks)
+def test_blocks_with_each_pass_off_match_closures_long(off, program, events, budget, sp):
+    _assert_same(program, events, budget, sp, blocks.DEFAULT_OPTIONS.without(off))
+
+
+@pytest.mark.slow
+@settings(max_examples=250, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(program=st.one_of(_programs, _tree_programs), events=_events, budget=st.integers(1, 60_000),
+       sp=_stacks)
+def test_blocks_with_every_pass_off_match_closures_long(program, events, budget, sp):
+    _assert_same(program, events, budget, sp, blocks.BlockOptions(passes=()))
+
+
 @pytest.mark.parametrize("engine", ENGINES)
 def test_a_loop_whose_body_forks_runs_as_one_block(engine):
     # the DDA loop's shape: a conditional branch in a DJNZ loop, both arms
@@ -928,7 +956,7 @@ def test_an_inner_loop_is_unrolled_into_the_tree(engine):
     depth = 0
     while arm is not None and arm[2].taken is not None:
         depth, arm = depth + 1, arm[2].taken
-    assert depth == blocks.MAX_UNROLLS - 1        # then the back edge is a side exit
+    assert depth == blocks.DEFAULT_OPTIONS.max_unrolls - 1        # then the back edge is a side exit
     cpu, _bus = _machine(engine, program)
     assert cpu.run(10_000) == "halt"
     state = cpu.get_state()
