@@ -168,9 +168,76 @@ INTERRUPT_CYCLES = {
 IM0_EXTRA_TSTATES = MCYCLE_BASE["INTA"] - MCYCLE_BASE["M1"]
 
 
+# --------------------------------------------------------------------------
+# Control flow: where execution goes after an instruction (Encoding.flow).
+#
+#   kind                  instructions (UM0080)        goes to
+#   next                  everything else              the next instruction
+#   jump                  JP nn, JR e                  a literal target
+#   jump indirect         JP (HL), JP (IX), JP (IY)    a register's value
+#   branch                JP cc,nn, JR cc,e, DJNZ e    a literal target, or next
+#   call                  CALL nn, RST p               a literal target, return address pushed
+#   conditional call      CALL cc,nn                   as CALL when cc holds, or next
+#   return                RET, RETI, RETN              the address popped
+#   conditional return    RET cc                       as RET when cc holds, or next
+#   repeat                LDIR CPIR INIR OTIR          itself again (PC - 2), or next
+#                         LDDR CPDR INDR OTDR
+#   halt                  HALT                         itself, M1 after M1, until an interrupt
+#
+# Derived from the mnemonic and the operand kinds (_flow), so every
+# encoding, its DD/FD forms and the mirrors included, carries one.
+
+FLOW_NEXT = "next"
+FLOW_JUMP = "jump"
+FLOW_JUMP_INDIRECT = "jump indirect"
+FLOW_BRANCH = "branch"
+FLOW_CALL = "call"
+FLOW_CALL_CONDITIONAL = "conditional call"
+FLOW_RETURN = "return"
+FLOW_RETURN_CONDITIONAL = "conditional return"
+FLOW_REPEAT = "repeat"
+FLOW_HALT = "halt"
+FLOWS = (FLOW_NEXT, FLOW_JUMP, FLOW_JUMP_INDIRECT, FLOW_BRANCH, FLOW_CALL, FLOW_CALL_CONDITIONAL,
+         FLOW_RETURN, FLOW_RETURN_CONDITIONAL, FLOW_REPEAT, FLOW_HALT)
+#: The flows whose other way is the next instruction (a condition, a repeat).
+CONDITIONAL_FLOWS = frozenset((FLOW_BRANCH, FLOW_CALL_CONDITIONAL, FLOW_RETURN_CONDITIONAL, FLOW_REPEAT))
+#: The flows that go to a target the instruction's bytes give (nn, e, RST's p).
+LITERAL_TARGET_FLOWS = frozenset((FLOW_JUMP, FLOW_BRANCH, FLOW_CALL, FLOW_CALL_CONDITIONAL))
+
+
+def _flow(mnemonic: str, operands: tuple, repeats: bool) -> str:
+    """The control-flow kind of an instruction, from its mnemonic and
+    operand kinds (``repeats``: it has a repeating form, cycles_taken)."""
+    conditional = bool(operands) and operands[0] in CC
+    if mnemonic == "JP":
+        if operands[-1] == "nn":
+            return FLOW_BRANCH if conditional else FLOW_JUMP
+        return FLOW_JUMP_INDIRECT            # (HL), (IX), (IY)
+    if mnemonic == "JR":
+        return FLOW_BRANCH if conditional else FLOW_JUMP
+    if mnemonic == "DJNZ":
+        return FLOW_BRANCH
+    if mnemonic == "CALL":
+        return FLOW_CALL_CONDITIONAL if conditional else FLOW_CALL
+    if mnemonic == "RST":
+        return FLOW_CALL
+    if mnemonic == "RET":
+        return FLOW_RETURN_CONDITIONAL if conditional else FLOW_RETURN
+    if mnemonic in ("RETI", "RETN"):
+        return FLOW_RETURN
+    if mnemonic == "HALT":
+        return FLOW_HALT
+    if mnemonic in BLOCK.values() and repeats:
+        return FLOW_REPEAT
+    return FLOW_NEXT
+
+
 @dataclass(frozen=True)
 class Encoding:
-    """One instruction encoding of the table."""
+    """One instruction encoding of the table.
+
+    ``flow`` is its control-flow kind (FLOWS, table above), worked out from
+    the mnemonic and operands when the encoding is made."""
 
     prefix: bytes            # b"", CB, ED, DD, FD, DD CB, FD CB
     opcode: int              # the final opcode byte
@@ -180,6 +247,10 @@ class Encoding:
     cycles_taken: tuple | None = None  # taken / repeating; None if neither
     undocumented: bool = False
     mirror_of: bytes | None = None    # canonical encoding this one duplicates
+    flow: str = field(default="", compare=False)   # control-flow kind (derived: _flow)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "flow", _flow(self.mnemonic, self.operands, self.cycles_taken is not None))
 
     @property
     def tstates(self) -> int:
@@ -743,6 +814,18 @@ class TableEntry:
     @property
     def io_at(self) -> int | None:
         return None if self.cycles is None else io_offset(self.cycles)
+
+    @property
+    def flow(self) -> str | None:
+        """The control-flow kind of what the slot runs (an ignored DD/FD:
+        the unprefixed instruction's, or "next" for DD DD); None for a
+        prefix that dispatches to another table."""
+        if self.encoding is not None:
+            return self.encoding.flow
+        if self.passthrough:
+            inner = BASE[self.opcode]
+            return None if inner is None else inner.flow
+        return None if self.cycles is None else FLOW_NEXT
 
 
 def _table_entry(table: str, opcode: int) -> TableEntry:
