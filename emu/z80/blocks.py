@@ -64,6 +64,7 @@ import types
 from dataclasses import dataclass
 
 from emu.z80 import handlers as _handlers
+from emu.z80 import isa
 
 #: The passes a block's code goes through, in the order they run (each can
 #: be switched off in BlockOptions.passes):
@@ -236,7 +237,7 @@ class Instruction:
     from, and whether it falls through to ``next`` after ``tstates``."""
 
     __slots__ = ("addr", "frags", "addrs", "sequential", "tstates", "next", "callout", "term_base", "text",
-                 "kind", "flow", "targets", "mnemonic")
+                 "kind", "flow", "targets", "mnemonic", "control", "target", "return_address", "ret_tstates")
 
     def __init__(self, addr: int) -> None:
         self.addr = addr
@@ -255,6 +256,10 @@ class Instruction:
         self.flow = ""            # the last fragment as it runs inside a block (jump/branch)
         self.targets: set = set()  # literal PCs its side exits may set (branch)
         self.mnemonic = ""         # an unprefixed instruction's mnemonic (the loop idioms)
+        self.control = None        # its control-flow kind (isa.Encoding.flow)
+        self.target = None         # a jump's or call's literal target (isa.LITERAL_TARGET_FLOWS)
+        self.return_address = None  # the address an unprefixed CALL or RST pushes
+        self.ret_tstates = None    # a return's T-states
 
 
 def _operands(text: str, base: int, memory, addrs: list[int]) -> str:
@@ -349,40 +354,42 @@ def _decode(memory, addr: int, read_hooks: bool) -> Instruction:
     last = ins.frags[-1][0]
     ins.text = "\n".join(t for t, _ in ins.frags)
     ins.callout = bool(_CALLOUT.search(ins.text))
+    # Where control goes is the spec's (isa: Encoding.flow, the target from
+    # the instruction's bytes); the text only gives the statements to keep.
+    entry = isa.TABLE_ENTRIES[table][opcode]
+    control = ins.control = entry.flow
+    if control in isa.LITERAL_TARGET_FLOWS:
+        ins.target = _literal_target(memory, ins.term_base)
+    if control in (isa.FLOW_CALL, isa.FLOW_CALL_CONDITIONAL) and ins.mnemonic:
+        ins.return_address = (addr + entry.encoding.length) & 0xFFFF
     lines = last.split("\n")
-    returns = [i for i, line in enumerate(lines) if line.lstrip().startswith("return")]
-    nexts = [line for line in lines if _NEXT_LINE in line]
-    if "stop = -1" in ins.text or not lines[-1].startswith("return"):
-        return ins
-    tstates = int(_RETURN.match(lines[-1])[2])
-    if (len(returns) == 1 and len(nexts) == 1 and nexts[0].startswith(_NEXT_LINE)
-            and not _PC_ASSIGN.search(ins.text)):
+    if "stop = -1" in ins.text:
+        return ins              # it may end the run (EI, HALT, RETN/RETI): the block ends with it
+    tstates = int(_RETURN.fullmatch(lines[-1])[2])      # T-states of the way that falls through
+    if control == isa.FLOW_RETURN:
+        ins.ret_tstates = tstates
+    if control == isa.FLOW_NEXT:
+        nexts = [line for line in lines if line.startswith(_NEXT_LINE)]
+        assert len(nexts) == 1 and not _PC_ASSIGN.search(ins.text), ins.text
         ins.sequential = True
         ins.kind = "seq"
         ins.tstates = tstates
         ins.next = int(nexts[0][len(_NEXT_LINE):])
         return ins
-    if len(returns) == 1 and not nexts and len(lines) >= 2:
-        # an unconditional jump to a literal (JP nn, JR e, CALL nn, RST p)
-        m = re.fullmatch(r"pc = (wz = )?(\d+|wz)", lines[-2])
-        if m is None:
-            return ins
-        target = m[2]
-        if target == "wz":
-            assigns = [re.fullmatch(r"wz = (\d+)", line) for line in lines[:-2]]
-            assigns = [a for a in assigns if a is not None]
-            if not assigns or _PC_ASSIGN.search("\n".join(lines[:-2])):
-                return ins
-            target = assigns[-1][1]
-        elif _PC_ASSIGN.search("\n".join(lines[:-2])):
-            return ins
+    if control in (isa.FLOW_JUMP, isa.FLOW_CALL):
+        # JP nn, JR e, CALL nn, RST p: the statements before PC's assignment
+        target = ins.target
+        sets_wz = lines[-2] == f"pc = wz = {target}"
+        assert sets_wz or lines[-2] == "pc = wz", ins.text
         ins.kind = "jump"
         ins.tstates = tstates
-        ins.next = int(target)
-        ins.flow = "\n".join(lines[:-2] + ([f"wz = {target}"] if m[1] else []))
+        ins.next = target
+        ins.flow = "\n".join(lines[:-2] + ([f"wz = {target}"] if sets_wz else []))
         return ins
+    if control not in isa.CONDITIONAL_FLOWS:
+        return ins              # JP (HL), RET, HALT: PC known only at run time
     # a conditional branch, a conditional call or return, DJNZ, a repeating
-    # block instruction: nested returns are side exits, the end falls through
+    # block instruction: the taken way is a nested exit, the end falls through
     m = re.fullmatch(r"(?P<head>(?:.*\n)?)if (?P<cond>.+): pc = (?P<to>.+)\nelse: "
                      + _NEXT_LINE + r"(?P<next>\d+)\nreturn (?P<t>\d+)", last, re.S)
     if m:   # JP cc,nn: the one-line if/else as a nested exit
@@ -391,32 +398,27 @@ def _decode(memory, addr: int, read_hooks: bool) -> Instruction:
         lines = last.split("\n")
         ins.frags[-1] = (last, ins.frags[-1][1])
         ins.text = "\n".join(t for t, _ in ins.frags)
-    if not (len(lines) >= 2 and lines[-2].startswith(_NEXT_LINE)):
-        return ins
-    body = lines[:-2]
-    if any(not line.startswith(" ") and (_PC_ASSIGN.match(line) or line.startswith("return"))
-           for line in body) or sum(1 for line in lines if _NEXT_LINE in line) != 1:
-        return ins
-    targets = set()
-    for i, line in enumerate(body):
-        if line.lstrip().startswith("return"):
-            assigned = _pc_before(body, i)
-            if assigned == "wz":                 # JP cc,nn / CALL cc,nn: WZ = nn before
-                literal = [re.fullmatch(r"wz = (\d+)", line) for line in body[:i]]
-                literal = [x for x in literal if x is not None]
-                assigned = literal[-1][1] if literal else None
-                if assigned is None:
-                    continue
-            if assigned is None:
-                targets.add(ins.term_base)       # PC left on the instruction (a repeat)
-            elif assigned.isdigit():
-                targets.add(int(assigned))
+    assert lines[-2].startswith(_NEXT_LINE), ins.text
     ins.kind = "branch"
     ins.tstates = tstates
     ins.next = int(lines[-2][len(_NEXT_LINE):])
-    ins.flow = "\n".join(body)
-    ins.targets = targets
+    ins.flow = "\n".join(lines[:-2])
+    if control == isa.FLOW_REPEAT:
+        ins.targets = {ins.term_base}        # PC left on the instruction
+    elif control != isa.FLOW_RETURN_CONDITIONAL:
+        ins.targets = {ins.target}
     return ins
+
+
+def _literal_target(memory, addr: int) -> int:
+    """The target the bytes of the jump or call at ``addr`` give (nn, e, RST's p)."""
+    decoded = isa.decode(memory, addr)
+    fields = decoded.fields
+    if "nn" in fields:
+        return fields["nn"]
+    if "e" in fields:
+        return fields["e"]
+    return int(decoded.encoding.operands[0][1:].rstrip("H"), 16)     # RST p: "#38H"
 
 
 # ---------------------------------------------------------------------------
@@ -755,45 +757,30 @@ class Block(list):
 
 def _taken_return(ins: Instruction):
     """A branch's single nested ``return`` (its taken path) in ``ins.flow``:
-    (line index, where it goes: a literal PC, or "ret" for RET cc), or None."""
+    (line index, where it goes: a literal PC, or "ret" for an unprefixed
+    RET cc), or None (a repeat: its taken path stays on itself)."""
     lines = ins.flow.split("\n")
     nested = [i for i, line in enumerate(lines) if line.startswith(" ") and _RETURN.fullmatch(line)]
     if len(nested) != 1:
         return None
-    i = nested[0]
-    assigned = _pc_before(lines, i)
-    if assigned == "wz":
-        literal = [re.fullmatch(r"wz = (\d+)", line) for line in lines[:i]]
-        literal = [x for x in literal if x is not None]
-        assigned = literal[-1][1] if literal else None
-    if assigned is None:
-        return None
-    if assigned.isdigit():
-        return i, int(assigned)
-    if assigned == "v" and ins.mnemonic.startswith("RET "):
-        return i, "ret"
+    if ins.control in isa.LITERAL_TARGET_FLOWS:
+        return nested[0], ins.target
+    if ins.control == isa.FLOW_RETURN_CONDITIONAL and ins.mnemonic:
+        return nested[0], "ret"
     return None
 
 
 def _return_address(ins: Instruction) -> int | None:
-    """The return address a CALL nn / CALL cc,nn / RST p pushes (unprefixed:
-    the instruction after it)."""
-    if ins.mnemonic.startswith("CALL"):
-        return (ins.addr + 3) & 0xFFFF
-    if ins.mnemonic.startswith("RST"):
-        return (ins.addr + 1) & 0xFFFF
-    return None
+    """The return address an unprefixed CALL nn / CALL cc,nn / RST p pushes
+    (the instruction after it)."""
+    return ins.return_address
 
 
 def _ret_tstates(ins: Instruction) -> int | None:
     """RET's T-states, if it is the plain RET this block can follow."""
-    if ins.mnemonic != "RET" or ins.kind != "end" or len(ins.frags) != 1:
+    if ins.control != isa.FLOW_RETURN or not ins.mnemonic or ins.kind != "end":
         return None
-    lines = ins.frags[-1][0].split("\n")
-    if len(lines) < 2 or lines[-2] != "pc = wz = v" or sum(1 for x in lines if "return" in x) != 1:
-        return None
-    m = _RETURN.fullmatch(lines[-1])
-    return int(m[2]) if m and not m[1] else None
+    return ins.ret_tstates
 
 
 def _taken_tstates(ins: Instruction) -> int:
