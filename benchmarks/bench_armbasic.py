@@ -5,7 +5,7 @@
 @CLOSE 50 from 1 in open (309 STEP calls).  extra_info as bench_step.py.
 """
 
-from emu.arm_session import ArmSession
+from emu.minimover.arm_session import ArmSession
 from emu.trs80.clock import CLOCK_HZ
 
 

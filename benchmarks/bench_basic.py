@@ -10,7 +10,7 @@ touch the arm, and of Table 13's full first phase on the emulated arm.
   statements, every @ command on the Table 17 bytes), on each Z-80 engine
   (the same run to the T-state; only the host time differs).
 * ``test_table14_two_boxes``: Table 14's trainer taught to stack two boxes
-  (emu/basic/stacking.py), then M 0 and M 16: 48 @ commands, 55 s of
+  (emu/minimover/stacking.py), then M 0 and M 16: 48 @ commands, 55 s of
   emulated arm time, on each engine.
 """
 
@@ -19,7 +19,7 @@ from pathlib import Path
 import pytest
 
 from emu.basic import Interpreter
-from emu.basic.arm import open_host
+from emu.minimover.basic_arm import open_host
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 POINTS = 200
@@ -59,8 +59,8 @@ def test_table13_run(benchmark, engine):
 
 
 def run_table14(engine, tmp_path):
-    from emu.basic import stacking
-    from emu.basic.runner import parse_start
+    from emu.minimover import stacking
+    from emu.minimover.basic_runner import parse_start
     plan = stacking.plan(2)
     world = tmp_path / "world.json"
     world.write_text(plan.world_json())
@@ -73,7 +73,7 @@ def run_table14(engine, tmp_path):
 
 @pytest.mark.parametrize("engine", ["closures", "blocks"])
 def test_table14_two_boxes(benchmark, engine, tmp_path):
-    from emu.basic import stacking
+    from emu.minimover import stacking
     stacking.set_periods()                   # the calibration, outside the timing
     result, host = benchmark.pedantic(run_table14, args=(engine, tmp_path), rounds=1,
                                       iterations=1)

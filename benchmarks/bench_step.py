@@ -21,7 +21,7 @@ import time
 
 import pytest
 
-from emu.armbasic import StepRunner
+from emu.minimover.armbasic import StepRunner
 from emu.trs80.clock import CLOCK_HZ
 from emu.z80.cpu import ENGINES
 from peripherals.arm import ELBOW_TO_HAND_COUPLING as ELBOW_TO_HAND, TABLE13_START_POSE, MiniMoverArm
@@ -90,7 +90,7 @@ def test_full_range_move_cpu_side(benchmark, record_speed, engine, monkeypatch):
         from emu.z80 import blocks
         monkeypatch.setattr(blocks, "SUMMARISE_LOOPS", False)
         engine = "blocks"
-    from emu.armbasic import compensate_hand, delay_to_cont
+    from emu.minimover.armbasic import compensate_hand, delay_to_cont
 
     cont = delay_to_cont(DELAY)
     words = [compensate_hand(list(joints), ELBOW_TO_HAND) for joints in (TO_ONE_END, FULL_SWEEP)]

@@ -37,9 +37,9 @@ _EXPORTS = {
     "assemble_file": ("tools.assemble", "assemble_file"),
     "disassemble": ("emu.z80.disasm", "disassemble"),
     "disassemble_one": ("emu.z80.disasm", "disassemble_one"),
-    "StepRunner": ("emu.armbasic", "StepRunner"),
-    "StepCall": ("emu.armbasic", "StepCall"),
-    "delay_to_cont": ("emu.armbasic", "delay_to_cont"),
+    "StepRunner": ("emu.minimover.armbasic", "StepRunner"),
+    "StepCall": ("emu.minimover.armbasic", "StepCall"),
+    "delay_to_cont": ("emu.minimover.armbasic", "delay_to_cont"),
     "MiniMoverCard": ("peripherals.minimover_card", "MiniMoverCard"),
     "MiniMoverArm": ("peripherals.arm", "MiniMoverArm"),
     "Debugger": ("emu.debugger", "Debugger"),
@@ -47,8 +47,8 @@ _EXPORTS = {
     "Breakpoint": ("emu.debugger", "Breakpoint"),
     "Stop": ("emu.debugger", "Stop"),
     "CpmHarness": ("emu.cpm", "CpmHarness"),
-    "UserError": ("emu.errors", "UserError"),
-    "BudgetExceeded": ("emu.errors", "BudgetExceeded"),
+    "UserError": ("emu.common.errors", "UserError"),
+    "BudgetExceeded": ("emu.common.errors", "BudgetExceeded"),
 }
 
 __all__ = ["__version__", *_EXPORTS]

@@ -2,7 +2,7 @@
 
 Subcommands are discovered from ``emu.commands``: each module there that
 defines ``NAME``, ``HELP``, ``add_arguments`` and ``run`` is one subcommand.
-A :class:`emu.errors.UserError` raised anywhere below becomes one line on
+A :class:`emu.common.errors.UserError` raised anywhere below becomes one line on
 stderr and exit status 2 -- never a traceback.
 """
 
@@ -15,9 +15,8 @@ import signal
 import sys
 
 from emu import __version__
-from emu import files
-from emu.errors import UserError
-from emu.launch import INTERRUPTED
+from emu.common import files
+from emu.common.errors import INTERRUPTED, UserError
 
 import emu.commands as _commands
 

@@ -37,7 +37,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Sequence, TextIO
 
-from emu.errors import BudgetExceeded, UserError
+from emu.common.errors import BudgetExceeded, UserError
 
 TPA_START = 0x0100          # CP/M programs load and start here
 BDOS_CALL = 0x0005          # programs CALL 5 for BDOS services

@@ -51,9 +51,9 @@ import bisect
 from dataclasses import dataclass, field
 from typing import Iterable, Mapping
 
-from emu.errors import UserError
+from emu.common.errors import UserError
 from emu.machine import NO_LIMIT, NO_SP_LIMIT
-from emu.numbers import parse_int
+from emu.common.numbers import parse_int
 
 BREAKPOINT_KINDS = ("exec", "read", "write", "in", "out", "tstate", "count")
 #: Why a run stopped.
@@ -106,15 +106,10 @@ class SourceMap:
 
     @classmethod
     def from_program(cls, program) -> "SourceMap":
-        """From a :class:`tools.assemble.Program`: its symbols and listing."""
-        from tools.assemble import CODE, DATA
-
-        base = {CODE: program.org, DATA: program.data_org}
+        """From an assembled program (:class:`tools.assemble.Program`: its
+        symbols, filename and ``emitted_lines()``)."""
         lines: dict[int, tuple[int, str]] = {}
-        for line in program.listing:
-            if line.addr is None or not line.data:
-                continue
-            address = (base.get(line.segment, 0) + line.addr) & 0xFFFF
+        for address, line in program.emitted_lines():
             lines.setdefault(address, (line.line_no, line.source.rstrip()))
         return cls(program.symbols, lines, program.filename)
 

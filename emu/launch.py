@@ -1,6 +1,6 @@
 """The ``mm5`` console script and ``python -m emu``.
 
-Kept apart from :mod:`emu.cli` and importing nothing at the top, so that a
+Kept apart from :mod:`emu.cli` and importing almost nothing at the top, so that a
 Ctrl-C which arrives while the command modules are still importing (the first
 tenth of a second) is reported like one during a run -- one line, status 130
 -- and not as a KeyboardInterrupt traceback.
@@ -8,8 +8,9 @@ tenth of a second) is reported like one during a run -- one line, status 130
 
 import sys
 
-#: Exit status of a run stopped by Ctrl-C (128 + SIGINT, as the shells report it).
-INTERRUPTED = 130
+# The exit status of a Ctrl-C; emu.common.errors imports nothing, so the window
+# before the guard below is in place stays a fraction of a millisecond.
+from emu.common.errors import INTERRUPTED
 
 
 def main(argv=None) -> int:

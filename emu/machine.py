@@ -1,11 +1,11 @@
 """One machine protocol: what every emulated machine offers its users.
 
 A *machine* composes a :class:`emu.z80.cpu.Z80`, the Bus it is attached to
-and an :class:`emu.trs80.scheduler.EventScheduler` of the things that happen
+and an :class:`emu.scheduler.EventScheduler` of the things that happen
 on their own.  Two implement it: :class:`BareMachine` (the CPU on 64K of flat
 RAM, an open I/O bus) and :class:`emu.trs80.model1.Model1`.  Everything above
 them -- ``mm5 run``/``trace``, the debugger (emu/debugger.py), the @STEP
-runner (emu/armbasic.py) and the CP/M harness (emu/cpm.py) -- talks to a
+runner (emu/minimover/armbasic.py) and the CP/M harness (emu/cpm.py) -- talks to a
 machine only through this protocol:
 
 ``cpu``, ``bus`` (the Bus; ``bus.memory`` is the 64K the CPU reads)
@@ -47,7 +47,7 @@ from __future__ import annotations
 
 from typing import Iterable, NamedTuple
 
-from emu.errors import BudgetExceeded, UserError
+from emu.common.errors import BudgetExceeded, UserError
 from emu.z80 import isa
 from emu.z80.bus import MEMORY_SIZE, FlatBus
 
@@ -78,7 +78,7 @@ class Machine:
 
     cpu = None
     bus = None
-    scheduler = None    # an emu.trs80.scheduler.EventScheduler
+    scheduler = None    # an emu.scheduler.EventScheduler
 
     # -- loading ------------------------------------------------------------------------
     def load(self, addr: int, data: bytes | bytearray) -> None:
@@ -283,7 +283,7 @@ class BareMachine(Machine):
 
     def __init__(self, blocks: Iterable[tuple[int, bytes]] = (), entry: int | None = None,
                  sp: int | None = None, io_read=None, cpu_class=None) -> None:
-        from emu.trs80.scheduler import EventScheduler
+        from emu.scheduler import EventScheduler
 
         if cpu_class is None:
             from emu.z80.cpu import Z80 as cpu_class

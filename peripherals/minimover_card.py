@@ -68,8 +68,8 @@ from __future__ import annotations
 from functools import partial
 from typing import Protocol
 
-from emu.errors import UserError
-from emu.numbers import parse_int
+from emu.common.errors import UserError
+from emu.common.numbers import parse_int
 
 # Motor names, ports, jumpers and Table 16: the one set in peripherals/minimover.py.
 from peripherals.minimover import (ARM_JUMPERS, AUX_INPUT_OFFSET,  # noqa: F401 (re-exported)

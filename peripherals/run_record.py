@@ -6,7 +6,7 @@ folder, then ``os.replace``):
 * CSV and .npz of the step events (one row per event, joint state after it);
 * a VCD of the six motor latches -- 24 one-bit winding wires, six 4-bit
   latch vectors and a step marker per motor, in nanoseconds of emulated time
-  -- for GTKWave / PulseView (written by emu/vcd.py).
+  -- for GTKWave / PulseView (written by emu/common/vcd.py).
 
 :func:`read_events_csv` and :func:`read_vcd` read the files back (tests and
 tools use them; they are deliberately small, not general parsers).
@@ -20,7 +20,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from emu.files import atomic_write
+from emu.common.files import atomic_write
 
 from peripherals.minimover import MOTOR_IDENTIFIERS
 
@@ -122,12 +122,12 @@ def tstate_to_ns(tstate: int, clock_hz: Fraction) -> int:
 
 def vcd_signals(latch_writes: Iterable[tuple[int, int, int]], initial: Sequence[int] = (0,) * 6,
                 step_events=None) -> list:
-    """The arm's VCD signals (emu/vcd.py ``Signal``): per motor its four
+    """The arm's VCD signals (emu/common/vcd.py ``Signal``): per motor its four
     winding lines (``base_phi1`` ..), its 4-bit latch as a vector
     (``base_latch``: the energised mask, bit 0 = phi1, so PulseView and
     GTKWave show the Table 16 patterns as numbers), and a marker
     (``base_step``, an event) at every step event of ``step_events``."""
-    from emu.vcd import Signal
+    from emu.common.vcd import Signal
 
     windings = [[Signal(f"{m}_{w}", initial=(initial[k] >> bit) & 1)
                  for bit, w in enumerate(WINDING_NAMES)] for k, m in enumerate(MOTOR_NAMES)]
@@ -158,10 +158,10 @@ def write_vcd(path, latch_writes: Iterable[tuple[int, int, int]], clock_hz: Frac
     ``$timescale 1 ns``, times = emulated ns from T-state 0.  Writes that
     change nothing produce no value change (VCD records changes); writes at
     the same T-state share one ``#time``; an ``end_tstate`` at or before the
-    last change adds no time (emu/vcd.py).  ``extra_signals`` (e.g. the bus
+    last change adds no time (emu/common/vcd.py).  ``extra_signals`` (e.g. the bus
     pins of emu/z80/vcd.py) go into the same file.
     """
-    from emu.vcd import write_vcd as write
+    from emu.common.vcd import write_vcd as write
 
     signals = vcd_signals(latch_writes, initial, step_events) + list(extra_signals)
     write(path, signals, clock_hz, version="MiniMover-5 emulator arm model (peripherals.arm)",
@@ -169,7 +169,7 @@ def write_vcd(path, latch_writes: Iterable[tuple[int, int, int]], clock_hz: Frac
 
 
 def read_vcd(path) -> dict:
-    """Parse a VCD written by :func:`write_vcd` (emu.vcd.read_vcd)."""
-    from emu.vcd import read_vcd as read
+    """Parse a VCD written by :func:`write_vcd` (emu.common.vcd.read_vcd)."""
+    from emu.common.vcd import read_vcd as read
 
     return read(path)

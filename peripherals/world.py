@@ -39,7 +39,7 @@ import math
 from dataclasses import dataclass, field
 from typing import NamedTuple, Sequence
 
-from emu.errors import UserError
+from emu.common.errors import UserError
 
 _EPS = 1e-9
 #: How close (in) a box must sit on what is below it to count as resting.

@@ -2,11 +2,11 @@
 
 import pytest
 
-from emu import driver_model as dm
-from emu.arm_session import ArmSession, CommandBudgetExceeded, placement
-from emu.armbasic import StepRunner
-from emu.errors import UserError
-from emu.keyscript import ms_to_tstates, parse_key_script
+from emu.minimover import driver_model as dm
+from emu.minimover.arm_session import ArmSession, CommandBudgetExceeded, placement
+from emu.minimover.armbasic import StepRunner
+from emu.common.errors import UserError
+from emu.minimover.keyscript import ms_to_tstates, parse_key_script
 
 
 @pytest.fixture

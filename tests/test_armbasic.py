@@ -1,9 +1,9 @@
-"""The @STEP runner (emu/armbasic.py) running the Table 17 bytes on the Model I.
+"""The @STEP runner (emu/minimover/armbasic.py) running the Table 17 bytes on the Model I.
 
 Yardsticks, all independent of the emulator: the Section XI-B algorithm
-computed in Python (emu.driver_model.dda_reference / phase_sequences), the
+computed in Python (emu.minimover.driver_model.dda_reference / phase_sequences), the
 static T-state count of every latch write from the Zilog instruction timings
-(emu.driver_model.latch_schedule), and the manual's own numbers (Figure 29:
+(emu.minimover.driver_model.latch_schedule), and the manual's own numbers (Figure 29:
 21 and 3 steps; VI-B ports; VII-A's truncation and J6 rule).
 """
 
@@ -12,9 +12,9 @@ from __future__ import annotations
 import pytest
 from hypothesis import example, given, settings, strategies as st
 
-from emu import armbasic
-from emu import driver_model as dm
-from emu.errors import BudgetExceeded, UserError
+from emu.minimover import armbasic
+from emu.minimover import driver_model as dm
+from emu.common.errors import BudgetExceeded, UserError
 from peripherals.arm import MiniMoverArm
 
 # A load address whose TABP (load + B4H = 7EFEH) crosses a page for PHASE

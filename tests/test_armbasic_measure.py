@@ -2,8 +2,8 @@
 
 import pytest
 
-from emu import armbasic_measure as m
-from emu import driver_model as dm
+from emu.minimover import armbasic_measure as m
+from emu.minimover import driver_model as dm
 
 
 def test_set_period_is_the_driver_pass_plus_a_fixed_overhead():

@@ -4,7 +4,7 @@ Yardsticks independent of the debugger: T-states summed from the Zilog
 manual's counts (LD r,n 7; LD rr,nn 10; CALL 17; RET 10; RST 11; INC r 4;
 NOP 4; LDIR 21 per repeat and 16 for the last; OUT (n),A 11; IN A,(n) 11;
 LD (nn),A 13; LD A,(nn) 13; HALT 4), the plain run loop, and the static
-latch schedule of the driver (emu.driver_model.latch_schedule).
+latch schedule of the driver (emu.minimover.driver_model.latch_schedule).
 """
 
 from __future__ import annotations
@@ -14,10 +14,10 @@ import threading
 
 import pytest
 
-from emu import armbasic
-from emu import driver_model as dm
+from emu.minimover import armbasic
+from emu.minimover import driver_model as dm
 from emu.debugger import Debugger, SourceMap
-from emu.errors import UserError
+from emu.common.errors import UserError
 from emu.machine import BareMachine
 from tools.assemble import assemble_source
 

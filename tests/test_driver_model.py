@@ -1,4 +1,4 @@
-"""Tests of emu/driver_model.py: the Section XI-B DDA, the Table 17 bytes
+"""Tests of emu/minimover/driver_model.py: the Section XI-B DDA, the Table 17 bytes
 model, and the static timing model against the Zilog counts, the
 SingleStepTests cycle data and (once they exist) emu/z80/isa.py and the
 assembled asm/driver.asm."""
@@ -12,8 +12,9 @@ import math
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from emu import driver_model as dm
-from emu.errors import UserError
+from emu.minimover import driver_model as dm
+from emu.minimover import step_analysis as sa
+from emu.common.errors import UserError
 
 small = st.integers(-300, 300)
 full = st.integers(-32767, 32767)
@@ -539,8 +540,8 @@ def test_figures_are_written_whole(tmp_path):
     pytest.importorskip("matplotlib")
     sched = dm.latch_schedule([21, 3, 0, 0, 0, 0], dm.cont_for_delay(50))
     target = tmp_path / "fig29.png"
-    dm.plot_step_timing(sched, target, "Figure 29")
-    dm.plot_period_vs_delay(tmp_path / "period.png", delays=range(0, 21))
+    sa.plot_schedule_timing(sched, target, "Figure 29")
+    sa.plot_period_vs_delay(tmp_path / "period.png", delays=range(0, 21))
     for name in ("fig29.png", "period.png"):
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
     assert sorted(p.name for p in tmp_path.iterdir()) == ["fig29.png", "period.png"], \
@@ -643,8 +644,9 @@ def test_reference_accepts_numpy_integers():
     (1.5, "CONT: not an integer: 1.5"),
 ])
 def test_one_cont_check_for_the_model_and_the_runner(bad, message):
-    from emu import armbasic, driver_model
-    from emu.errors import UserError
+    from emu.minimover import armbasic
+    from emu.minimover import driver_model
+    from emu.common.errors import UserError
 
     assert armbasic.check_cont is driver_model.check_cont
     with pytest.raises(UserError, match=message.replace(".", r"\.")):

@@ -1,4 +1,4 @@
-"""emu.files.atomic_write: whole or not at all."""
+"""emu.common.files.atomic_write: whole or not at all."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import os
 
 import pytest
 
-from emu.errors import UserError
-from emu.files import atomic_write, write_bytes
+from emu.common.errors import UserError
+from emu.common.files import atomic_write, write_bytes
 
 
 def test_a_failed_fill_leaves_the_old_file_and_no_temp(tmp_path):
@@ -115,7 +115,7 @@ def test_an_existing_file_keeps_its_permissions(tmp_path):
 # --------------------------------------------------------------------------- outputs against inputs
 
 def test_an_output_that_is_an_input_is_refused_by_inode(tmp_path):
-    from emu.files import check_outputs
+    from emu.common.files import check_outputs
 
     source = tmp_path / "p.asm"
     source.write_text(" HALT\n")
@@ -129,7 +129,7 @@ def test_an_output_that_is_an_input_is_refused_by_inode(tmp_path):
 
 
 def test_a_batch_writes_all_or_none(tmp_path):
-    from emu.files import OutputBatch
+    from emu.common.files import OutputBatch
 
     first, second = tmp_path / "first.bin", tmp_path / "second.bin"
     with pytest.raises(RuntimeError):
@@ -232,11 +232,20 @@ def test_a_closed_stdout_still_writes_the_files_then_reports_it(tmp_path):
     import subprocess
     import sys
 
+    import fcntl
+
+    # The pipe as small as Linux allows (one page), so the 8.7 kB of JSON
+    # cannot all fit in it before the reader goes away, however late this
+    # test gets to read (under load, a default 64 kB pipe swallows it all).
+    read_end, write_end = os.pipe()
+    fcntl.fcntl(write_end, 1031, 4096)       # F_SETPIPE_SZ
     proc = subprocess.Popen([sys.executable, "-m", "emu", "step", "50", "21", "3", "--json",
                              "--events", "bp.csv"],
-                            cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    assert len(proc.stdout.read(10)) == 10
-    proc.stdout.close()                      # what `| head -c 10` does
+                            cwd=tmp_path, stdout=write_end, stderr=subprocess.PIPE)
+    os.close(write_end)
+    with os.fdopen(read_end, "rb") as stdout:
+        assert len(stdout.read(10)) == 10
+    # closed: what `| head -c 10` does
     err = proc.stderr.read().decode()
     proc.wait(timeout=120)
     assert proc.returncode == 141, err

@@ -1,4 +1,4 @@
-"""Every command-line number goes through emu/numbers.py: ASCII digits only,
+"""Every command-line number goes through emu/common/numbers.py: ASCII digits only,
 and a number too long for any Z-80 quantity is one clear error (issue 14)."""
 
 from __future__ import annotations

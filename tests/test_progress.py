@@ -2,7 +2,7 @@
 
 import io
 
-from emu.progress import Progress, wanted
+from emu.common.progress import Progress, wanted
 
 
 class Terminal(io.StringIO):

@@ -1,13 +1,13 @@
-"""emu.step_analysis: the @STEP numbers, the character diagram and the plots,
+"""emu.minimover.step_analysis: the @STEP numbers, the character diagram and the plots,
 called directly (not through the command)."""
 
 from __future__ import annotations
 
 import pytest
 
-from emu import driver_model as dm
-from emu import step_analysis as sa
-from emu.armbasic import StepRunner
+from emu.minimover import driver_model as dm
+from emu.minimover import step_analysis as sa
+from emu.minimover.armbasic import StepRunner
 
 pytest.importorskip("matplotlib")   # the plot extra (third-party), not our code
 
@@ -15,9 +15,9 @@ pytest.importorskip("matplotlib")   # the plot extra (third-party), not our code
 @pytest.fixture
 def captured(monkeypatch):
     """The figure draw_timing_diagram would save, kept open for inspection."""
-    import emu.files
+    import emu.common.files
     figures = []
-    monkeypatch.setattr(emu.files, "save_figure", lambda fig, path, dpi=110: figures.append(fig))
+    monkeypatch.setattr(emu.common.files, "save_figure", lambda fig, path, dpi=110: figures.append(fig))
     yield figures
     import matplotlib.pyplot as plt
     for fig in figures:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import re
 
-from emu.armbasic import StepRunner
+from emu.minimover.armbasic import StepRunner
 from emu.cli import main
 
 

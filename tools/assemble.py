@@ -27,7 +27,7 @@ Python API (kept stable, others depend on it)::
     assemble_file(path, defines=None, org=0, data_org=None, include_dirs=None,
                   max_source_bytes=1 MiB) -> Program
 
-Every error is a :class:`emu.errors.UserError` whose message is
+Every error is a :class:`emu.common.errors.UserError` whose message is
 ``FILE:LINE:COL: message``; a source with several errors raises
 :class:`AssemblyErrors` (a UserError), whose message is every error in source
 order, one a line, then the count.
@@ -45,9 +45,9 @@ from pathlib import Path
 if __package__ in (None, ""):  # run as a script: python tools/assemble.py
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from emu.errors import UserError  # noqa: E402
-from emu.files import check_outputs, input_path, output_path, write_bytes  # noqa: E402
-from emu.numbers import address_arg, parse_int  # noqa: E402
+from emu.common.errors import UserError  # noqa: E402
+from emu.common.files import check_outputs, input_path, output_path, write_bytes  # noqa: E402
+from emu.common.numbers import address_arg, parse_int  # noqa: E402
 from emu.z80 import isa  # noqa: E402
 from tools import expressions, macros, objformats  # noqa: E402
 from tools.macros import MacroError  # noqa: E402
@@ -178,13 +178,18 @@ class Program:
                 out.append((line.line_no, line.addr + pos, seg))
         return out
 
-    def source_line_at(self, addr: int) -> str | None:
-        """``line N: text`` of the listing line that emitted ``addr``."""
+    def emitted_lines(self):
+        """(absolute address, listing line) of every line that emitted bytes,
+        in listing order: the one place segment bases are added to a line's
+        offset (the debugger's source map and :meth:`source_line_at` use it)."""
         base = {ABSOLUTE: 0, CODE: self.org, DATA: self.data_org}
         for line in self.listing:
-            if line.addr is None or not line.data:
-                continue
-            first = base[line.segment] + line.addr
+            if line.addr is not None and line.data:
+                yield (base[line.segment] + line.addr) & 0xFFFF, line
+
+    def source_line_at(self, addr: int) -> str | None:
+        """``line N: text`` of the listing line that emitted ``addr``."""
+        for first, line in self.emitted_lines():
             if first <= addr < first + len(line.data):
                 return f"line {line.line_no}: {line.source.strip()}"
         return None
@@ -1440,7 +1445,7 @@ def assemble_file_cached(path, defines: dict | None = None, org: int = 0) -> Pro
 
 
 def write_atomic(path, data: bytes) -> None:
-    """Write the whole file or nothing (emu.files.atomic_write)."""
+    """Write the whole file or nothing (emu.common.files.atomic_write)."""
     write_bytes(path, data)
 
 
@@ -1462,7 +1467,7 @@ def output_bytes(program: Program, fmt: str, name: str) -> bytes:
 
 def parse_address_argument(name: str, text: str) -> int:
     """A command-line address through the project's one address reader
-    (emu.numbers.address_arg), its error named by the option ``name``."""
+    (emu.common.numbers.address_arg), its error named by the option ``name``."""
     try:
         return address_arg(text)
     except argparse.ArgumentTypeError as exc:

@@ -24,12 +24,12 @@ minus negates the whole term after it, so ``-7/2`` is ``-(7/2)`` = -3 while
 ``(-7)/2`` is 0FFF9H/2 = 7FFCH.  The
 comparisons also compare 16-bit unsigned values and give 0FFFFH (-1) for
 true and 0 for false (M80); ``NUL`` is true when nothing follows it (``IF
-NUL arg`` in a macro).  Digits are ASCII only (emu/numbers.py).
+NUL arg`` in a macro).  Digits are ASCII only (emu/common/numbers.py).
 """
 
 from __future__ import annotations
 
-from emu.numbers import parse_int
+from emu.common.numbers import parse_int
 
 from dataclasses import dataclass
 
@@ -131,7 +131,7 @@ def strip_comment(text: str, unterminated=None) -> str:
 
 
 def parse_number(text: str, col: int) -> int:
-    """One numeric literal (the token text), or ExprError (emu.numbers.parse_int)."""
+    """One numeric literal (the token text), or ExprError (emu.common.numbers.parse_int)."""
     try:
         return parse_int(text)
     except ValueError as exc:

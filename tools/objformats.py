@@ -236,7 +236,7 @@ def load_image(path: str, fmt: str = "auto", org: int | None = None,
     /CMD file, the format detected from the content unless ``fmt`` names
     it; ``length`` keeps only a raw file's first bytes.  Every problem is
     one UserError naming the file."""
-    from emu.errors import UserError
+    from emu.common.errors import UserError
     from emu.trs80.cmdfile import parse_cmd
 
     if fmt not in IMAGE_FORMATS:

@@ -4,7 +4,7 @@
 * :mod:`emu.basic.tokens`      keyword recognition in unspaced text, the lexer
 * :mod:`emu.basic.compiler`    statements and expressions compiled to closures
 * :mod:`emu.basic.interpreter` the interpreter (RUN, LIST, NEW, immediate lines)
-* :mod:`emu.basic.arm`         the arm host behind @STEP ... @ARM, OUT, INP, PEEK, POKE
+* :mod:`emu.minimover.basic_arm`         the arm host behind @STEP ... @ARM, OUT, INP, PEEK, POKE
 * :mod:`emu.basic.keys`        key scripts for @SET and INKEY$
 """
 

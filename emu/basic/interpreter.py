@@ -4,7 +4,7 @@ This is our reconstruction of the TRS-80 Model I Level II BASIC dialect the
 MiniMover-5 manual's programs were written for (Section IX), written from the
 LEVEL II BASIC Reference Manual's description of the language; the Level II
 ROM is neither used nor imitated at the byte level.  ARMBASIC's statements
-(VII) are passed to an *arm host* (:mod:`emu.basic.arm`), which runs them on
+(VII) are passed to an *arm host* (:mod:`emu.minimover.basic_arm`), which runs them on
 the emulated Model I.
 
 What is emulated and what is not: every @ command, OUT, INP, PEEK and POKE acts
@@ -32,7 +32,7 @@ from emu.basic.tokens import split_line_number
 from emu.basic.values import (
     Dbl, coerce, f32, format_number, parse_number, to_int16,
 )
-from emu.errors import BudgetExceeded, UserError
+from emu.common.errors import BudgetExceeded, UserError
 
 SCREEN_COLUMNS = 64
 PRINT_ZONE = 16

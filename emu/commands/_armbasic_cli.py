@@ -8,8 +8,8 @@ import json
 import os
 import sys
 
-from emu.errors import UserError
-from emu.files import input_path, output_path
+from emu.common.errors import UserError
+from emu.common.files import input_path, output_path
 
 EVENT_SUFFIXES = (".csv", ".npz")
 
@@ -68,8 +68,8 @@ def _number(text: str, what: str) -> float:
 
 
 def _check_output(path, option, suffixes) -> None:
-    """The name's ending (the rest -- folder, links, inputs -- is emu.files's)."""
-    from emu.files import STDOUT, check_output
+    """The name's ending (the rest -- folder, links, inputs -- is emu.common.files's)."""
+    from emu.common.files import STDOUT, check_output
     if path is None:
         return
     if path != STDOUT and suffixes is not None and \
@@ -79,7 +79,7 @@ def _check_output(path, option, suffixes) -> None:
 
 
 def parse_delay(args):
-    from emu import armbasic as ab
+    from emu.minimover import armbasic as ab
     if getattr(args, "delay", None) is None:
         return None
     text = str(args.delay).strip()
@@ -94,9 +94,9 @@ def parse_delay(args):
 def build_session(args, *, grip_fault=None):
     """Check every option (nothing runs, nothing is written, on a bad one),
     then build the session and run the --before statements."""
-    from emu.arm_report import check_statement, parse_statement
-    from emu.arm_session import ArmSession
-    from emu.numbers import parse_int
+    from emu.minimover.arm_report import check_statement, parse_statement
+    from emu.minimover.arm_session import ArmSession
+    from emu.common.numbers import parse_int
     from peripherals.arm import ArmPose
     from peripherals.world import build_world, load_world_file, parse_box_spec
 
@@ -122,7 +122,7 @@ def build_session(args, *, grip_fault=None):
             raise UserError(f"--memory-size {args.memory_size}: {exc}") from None
     budget = None
     if args.budget_ms is not None:
-        from emu.keyscript import ms_to_tstates
+        from emu.minimover.keyscript import ms_to_tstates
         ms = _number(args.budget_ms, "--budget-ms")
         if ms <= 0:
             raise UserError(f"--budget-ms {args.budget_ms}: must be positive")
@@ -161,7 +161,7 @@ def build_session(args, *, grip_fault=None):
         raise UserError(f"--start/--box: {exc}") from None
     session.budget_tstates = budget
     results = []
-    from emu.arm_report import run_statement
+    from emu.minimover.arm_report import run_statement
     for name, values in statements:
         results.append(run_statement(session, name, values))
     return session, results
@@ -169,7 +169,7 @@ def build_session(args, *, grip_fault=None):
 
 def _as_result(session, item):
     """StepCalls are reported through their CommandResult."""
-    from emu.armbasic import StepCall
+    from emu.minimover.armbasic import StepCall
     if isinstance(item, StepCall):
         for result in session.commands:
             if getattr(result, "step_call", None) is item:
@@ -179,7 +179,7 @@ def _as_result(session, item):
 
 def finish(session, results, args, stopped: str | None = None) -> int:
     """Print the report, write the outputs; ``stopped`` is the budget message."""
-    from emu.arm_report import report_json, report_text
+    from emu.minimover.arm_report import report_json, report_text
 
     results = [_as_result(session, r) for r in results]
     if args.json:
@@ -201,7 +201,7 @@ def finish(session, results, args, stopped: str | None = None) -> int:
 
 
 def write_outputs(session, results, args) -> list[str]:
-    from emu.step_analysis import plot_step_timing
+    from emu.minimover.step_analysis import plot_step_timing
 
     arm = session.current_arm
     timed = [r for r in results if not isinstance(r, tuple)]
@@ -230,7 +230,7 @@ def write_outputs(session, results, args) -> list[str]:
 
 def run_one(args, action) -> int:
     """Build the session, run ``action(session)`` (one command), report."""
-    from emu.arm_session import CommandBudgetExceeded
+    from emu.minimover.arm_session import CommandBudgetExceeded
 
     session, results = build_session(args, grip_fault=getattr(args, "grip_fault", None))
     try:

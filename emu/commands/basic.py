@@ -8,7 +8,7 @@ import argparse
 import json
 import sys
 
-from emu.numbers import parse_int
+from emu.common.numbers import parse_int
 
 NAME = "basic"
 HELP = """Run a Level II BASIC program with ARMBASIC's @STEP, @CLOSE, @SET, @RESET, @READ, @ARM:
@@ -51,7 +51,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _count(text: str, what: str) -> int:
-    from emu.errors import UserError
+    from emu.common.errors import UserError
     try:
         n = parse_int(text)
     except ValueError:
@@ -62,7 +62,7 @@ def _count(text: str, what: str) -> int:
 
 
 def _arms(text: str) -> tuple[int, ...]:
-    from emu.errors import UserError
+    from emu.common.errors import UserError
     parts = [p.strip() for p in text.split(",")]
     if not parts or any(p not in ("1", "2") for p in parts) or len(set(parts)) != len(parts):
         raise UserError(f"--arms {text!r}: give 1, 2 or 1,2 (VII-E)")
@@ -70,7 +70,7 @@ def _arms(text: str) -> tuple[int, ...]:
 
 
 def _read_text(path: str, option: str) -> str:
-    from emu.errors import UserError
+    from emu.common.errors import UserError
     try:
         with open(path, encoding="ascii") as handle:
             return handle.read()
@@ -83,8 +83,8 @@ def _read_text(path: str, option: str) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from emu.basic.runner import DEFAULT_BUDGET_TSTATES, make_host, repl, run_file
-    from emu.errors import UserError
+    from emu.minimover.basic_runner import DEFAULT_BUDGET_TSTATES, make_host, repl, run_file
+    from emu.common.errors import UserError
 
     if args.keys_file is not None:
         if args.keys is not None:

@@ -1,6 +1,6 @@
 """``mm5 checkout``: the interface check-out of Section II-C on the emulated Model I.
 
-A thin face over :func:`emu.checkout.run_checkout` (which explains what is
+A thin face over :func:`emu.minimover.checkout.run_checkout` (which explains what is
 run and why): parse the arm and the card, run, print each step.
 """
 
@@ -30,19 +30,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args) -> int:
-    from emu.checkout import run_checkout
+    from emu.minimover.checkout import run_checkout
     from peripherals.minimover_card import parse_card_spec
 
     if args.system:
-        from emu.errors import UserError
-        from emu.system_checkout import report, run_system_checkout
+        from emu.common.errors import UserError
+        from emu.minimover.system_checkout import report, run_system_checkout
         if args.card is not None:
             raise UserError("--card: not with --system (ARMBASIC addresses the arm by @ARM)")
         check = run_system_checkout(args.arm, grip_fault=args.grip_fault)
         sys.stdout.write(report(check))
         return 0 if check.passed else 1
     if args.grip_fault is not None:
-        from emu.errors import UserError
+        from emu.common.errors import UserError
         raise UserError("--grip-fault: only with --system")
 
     base = parse_card_spec(args.card) if args.card is not None else None

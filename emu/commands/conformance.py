@@ -54,8 +54,8 @@ def _run_singlestep(args) -> int:
     from emu.z80.cpu import Z80
     from emu.z80.singlestep import find_test_files, format_difference, run_file
 
-    from emu.errors import UserError
-    from emu.progress import Progress
+    from emu.common.errors import UserError
+    from emu.common.progress import Progress
 
     files = find_test_files(args.paths)  # bad paths fail before anything runs
     out = sys.stdout

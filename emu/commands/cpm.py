@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from emu.numbers import tstates_arg
+from emu.common.numbers import tstates_arg
 
 NAME = "cpm"
 HELP = """Run a CP/M .COM program at 0100h (BDOS 2 and 9 print), stream its output, end with the T-states:
@@ -29,7 +29,7 @@ def _zex_item(text: str):
 
 
 def _jobs_arg(text: str) -> int:
-    from emu.numbers import parse_decimal
+    from emu.common.numbers import parse_decimal
 
     try:
         value = parse_decimal(text)
@@ -42,7 +42,7 @@ def _jobs_arg(text: str) -> int:
 
 def _run_parallel(args, program: bytes, out) -> int:
     from emu.cpm import run_zex_tests_in_parallel, zex_indices
-    from emu.errors import UserError
+    from emu.common.errors import UserError
 
     try:
         indices = zex_indices(program, args.zex_test) if args.zex_test else None
@@ -62,7 +62,7 @@ def _run_parallel(args, program: bytes, out) -> int:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from emu.files import input_path
+    from emu.common.files import input_path
 
     parser.add_argument("file", metavar="FILE.com", type=input_path, help="the CP/M program")
     from emu.commands.run import add_engine_argument
@@ -97,8 +97,8 @@ def _console(stream):
 
 def run(args) -> int:
     from emu.cpm import CpmHarness, load_com, zex_tests
-    from emu.errors import BudgetExceeded, UserError
-    from emu.progress import Progress
+    from emu.common.errors import BudgetExceeded, UserError
+    from emu.common.progress import Progress
 
     program = load_com(args.file)
     out = _console(sys.stdout)

@@ -7,7 +7,7 @@ Example: mm5 disasm driver.bin --org 7000H --symbols driver.sym --data TABP-70BB
 
 
 def add_arguments(parser):
-    from emu.files import input_path
+    from emu.common.files import input_path
     from tools.objformats import IMAGE_FORMATS, MAX_IMAGE_FILE_BYTES
 
     parser.add_argument("file", metavar="FILE", type=input_path,
@@ -30,8 +30,8 @@ def add_arguments(parser):
 
 
 def _number(option: str, text: str, symbols: dict | None = None) -> int:
-    from emu.errors import UserError
-    from emu.numbers import parse_int
+    from emu.common.errors import UserError
+    from emu.common.numbers import parse_int
 
     names = {name: addr for addr, name in (symbols or {}).items()}
     if text.strip().upper() in names:
@@ -43,7 +43,7 @@ def _number(option: str, text: str, symbols: dict | None = None) -> int:
 
 
 def parse_range(text: str, symbols: dict | None = None) -> tuple[int, int]:
-    from emu.errors import UserError
+    from emu.common.errors import UserError
 
     first, sep, last = text.partition("-")
     if not sep or not first.strip() or not last.strip():
@@ -55,7 +55,7 @@ def parse_range(text: str, symbols: dict | None = None) -> tuple[int, int]:
 
 
 def run(args) -> int:
-    from emu.errors import UserError
+    from emu.common.errors import UserError
     from emu.z80.disasm import listing, read_symbols
     from tools.assemble import parse_address_argument, read_source
     from tools.objformats import load_image

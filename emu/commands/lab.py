@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import sys
 
-from emu.numbers import address_arg
+from emu.common.numbers import address_arg
 
 NAME = "lab"
 HELP = """The lab in your browser: listing, registers, latch lamps, the arm side-on and from above, Figure 29's timeline, the 64x16 screen:
@@ -40,7 +40,7 @@ def add_arguments(parser) -> None:
 
 def build_session(args):
     """The session a face starts on, from FILE / --step (shared with mm5 monitor)."""
-    from emu.errors import UserError
+    from emu.common.errors import UserError
     from emu.commands.step import parse_step_statement
     from emu.ui.session import Session
 
@@ -54,7 +54,7 @@ def build_session(args):
 
 
 def run(args) -> int:
-    from emu.errors import UserError
+    from emu.common.errors import UserError
     import os
 
     from emu.ui.server import make_server, page_url

@@ -14,7 +14,7 @@ HELP = """A debugger prompt on a program or on the Table 17 driver prepared for 
 
 def add_arguments(parser) -> None:
     from emu.commands.lab import add_arguments as add_session_arguments
-    from emu.numbers import tstates_arg
+    from emu.common.numbers import tstates_arg
 
     add_session_arguments(parser)
     # the lab's server options do not apply here
@@ -32,7 +32,7 @@ def add_arguments(parser) -> None:
 
 def run(args) -> int:
     from emu.commands.lab import build_session
-    from emu.errors import UserError
+    from emu.common.errors import UserError
     from emu.ui.monitor import run_monitor
 
     session = build_session(args)

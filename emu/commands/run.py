@@ -6,8 +6,10 @@ import argparse
 import json
 import sys
 
-from emu.files import input_path, output_path
-from emu.numbers import address_arg as parse_address, tstates_arg as parse_budget
+from emu.tracing import (FLAG_NAMES, REGISTER_PAIRS, SHADOW_REGISTERS, WORD_REGISTERS,  # noqa: F401
+                         flag_text, register_lines, screen_lines, where_text)
+from emu.common.files import input_path, output_path
+from emu.common.numbers import address_arg as parse_address, tstates_arg as parse_budget
 
 NAME = "run"
 HELP = """Run a raw binary (or a TRS-80 /CMD file) until HALT; print the final registers and T-states:
@@ -24,11 +26,7 @@ DEFAULT_MAX_TSTATES = 10**9
 MACHINES = ("bare", "model1")
 RAM_CHOICES = (4, 16, 48)
 
-# The register pairs printed in the text summary, as (label, high field, low field).
-REGISTER_PAIRS = (("AF", "a", "f"), ("BC", "b", "c"), ("DE", "d", "e"), ("HL", "h", "l"))
-WORD_REGISTERS = (("IX", "ix"), ("IY", "iy"), ("SP", "sp"), ("PC", "pc"), ("WZ", "wz"))
-SHADOW_REGISTERS = (("AF'", "af_"), ("BC'", "bc_"), ("DE'", "de_"), ("HL'", "hl_"))
-FLAG_NAMES = "SZ5H3PNC"   # F bit 7 .. bit 0 (bits 5 and 3 are the undocumented copies)
+
 
 
 def add_engine_argument(parser: argparse.ArgumentParser) -> None:
@@ -97,7 +95,7 @@ def add_debug_arguments(parser: argparse.ArgumentParser) -> None:
 
 def bus_recorder(args):
     """A BusRecorder when ``--vcd`` was given (its path checked first), else None."""
-    from emu.errors import UserError
+    from emu.common.errors import UserError
 
     if not getattr(args, "vcd", None):
         return None
@@ -122,7 +120,7 @@ def write_bus(args, recorder, end_tstate: int) -> None:
 
 def load_program(args) -> tuple[list[tuple[int, bytes]], int]:
     """The (address, bytes) blocks to load and the entry address, or one clear error."""
-    from emu.errors import UserError
+    from emu.common.errors import UserError
     from tools.objformats import load_image
 
     image = load_image(args.file, args.format, args.org)
@@ -139,16 +137,9 @@ MODEL1_ONLY = (("--card", "card"), ("--ram", "ram"), ("--ei", "ei"), ("--rom", "
                ("--screen", "screen"))
 
 
-def screen_lines(machine) -> list[str]:
-    """--screen: the Model I's screen at the end of a run, framed."""
-    from emu.trs80.video import framed
-
-    return ["video screen (3C00H-3FFFH):"] + framed(machine.render_screen())
-
-
 def build_machine(args, blocks, entry):
     """The machine the options ask for, loaded and started at ``entry``."""
-    from emu.errors import UserError
+    from emu.common.errors import UserError
     from emu.machine import BareMachine
 
     if args.machine == "bare":
@@ -177,13 +168,8 @@ def debug_targets(args):
     return source, breaks, until
 
 
-def where_text(source, address: int) -> str:
-    label = source.describe(address)
-    return f"{address:04X}H" + (f" ({label})" if label else "")
-
-
 def build_model1(args):
-    from emu.errors import UserError
+    from emu.common.errors import UserError
     from emu.trs80.model1 import Model1
     from peripherals.minimover_card import MiniMoverCard, parse_card_spec
 
@@ -198,19 +184,6 @@ def build_model1(args):
         card.grip_switch = args.grip_closed
         machine.attach_card(card)
     return machine
-
-
-def flag_text(f: int) -> str:
-    return "".join(name if f & (0x80 >> i) else "-" for i, name in enumerate(FLAG_NAMES))
-
-
-def register_lines(state: dict) -> list[str]:
-    pairs = " ".join(f"{label}={state[hi] << 8 | state[lo]:04X}" for label, hi, lo in REGISTER_PAIRS)
-    words = " ".join(f"{label}={state[field]:04X}" for label, field in WORD_REGISTERS)
-    shadows = " ".join(f"{label}={state[field]:04X}" for label, field in SHADOW_REGISTERS)
-    misc = (f"I={state['i']:02X} R={state['r']:02X} IM={state['im']} IFF1={state['iff1']} "
-            f"IFF2={state['iff2']} flags={flag_text(state['f'])}")
-    return [pairs + " " + words, shadows + " " + misc]
 
 
 def card_lines(card_state: dict) -> list[str]:
@@ -234,7 +207,7 @@ def card_lines(card_state: dict) -> list[str]:
 
 def run(args) -> int:
     from emu.debugger import Debugger, interrupt_on_sigint
-    from emu.errors import BudgetExceeded, UserError
+    from emu.common.errors import BudgetExceeded, UserError
 
     blocks, entry = load_program(args)
     source, breaks, until = debug_targets(args)
@@ -301,7 +274,7 @@ PROGRESS_CHUNK_TSTATES = 20_000_000
 
 def _plain_run(machine, limit: int, args) -> str:
     """machine.run_until(limit), with a progress line when stderr is a terminal."""
-    from emu.progress import Progress
+    from emu.common.progress import Progress
 
     cpu = machine.cpu
     start = cpu.tstates

@@ -18,7 +18,7 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from emu.keyscript import parse_key_script
+    from emu.minimover.keyscript import parse_key_script
     delay = cli.parse_delay(args)
     keys = None if args.keys is None else parse_key_script(args.keys)
     return cli.run_one(args, lambda session: session.set(delay, keys=keys))

@@ -1,12 +1,12 @@
 """``mm5 step D J1 [J2 ... J6]``: ARMBASIC's ``@STEP D,J1,...,J6`` (VII-A) on
 the emulated TRS-80, running the Table 17 driver's own bytes.
 
-The runner is :class:`emu.armbasic.StepRunner`: the driver assembled for the
+The runner is :class:`emu.minimover.armbasic.StepRunner`: the driver assembled for the
 arm's port, loaded at the top 256-byte block of a 16K Model I (7F00H: our
 choice; VII-G says only that ARMBASIC sat in the top ~1000 bytes, relocated in
 256-byte blocks),
 CONT and DEL written through the assembler's symbols, STEP CALLed from a
-``CALL STEP / HALT`` stub.  D becomes CONT by ``emu.driver_model.cont_for_delay``
+``CALL STEP / HALT`` stub.  D becomes CONT by ``emu.minimover.driver_model.cont_for_delay``
 (the CONT whose one-motor pass is nearest 1.2 + 0.03 D ms: CONT =
 round(23.496 + 2.04702 D), docs/driver.md section 7); ``--cont N`` passes CONT
 directly (D is then only shown beside the manual's 1.2 + 0.03 D).
@@ -30,8 +30,8 @@ import json
 import os
 import sys
 
-from emu.files import output_path
-from emu.numbers import tstates_arg
+from emu.common.files import output_path
+from emu.common.numbers import tstates_arg
 
 NAME = "step"
 HELP = """ARMBASIC's @STEP D,J1,...,J6 (VII-A) on the emulated Model I running the Table 17 driver:
@@ -50,7 +50,7 @@ LONG_RUN_TSTATES = 10**8
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from peripherals.minimover import NO_SLIP_RATES
 
-    from emu.driver_model import max_delay
+    from emu.minimover.driver_model import max_delay
 
     parser.add_argument("delay", metavar="D",
                         help="ARMBASIC's delay D: step period 1.2 + 0.03 D ms (VII-A), "
@@ -109,10 +109,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 # --------------------------------------------------------------------------- parsing
 
 def _integer(text: str, what: str) -> int:
-    """A signed whole number through the one number reader (emu/numbers.py):
+    """A signed whole number through the one number reader (emu/common/numbers.py):
     50, -21, 7EH, 0x7E, $7E; ASCII digits only, at most MAX_DIGITS of them."""
-    from emu.errors import UserError
-    from emu.numbers import parse_signed_int
+    from emu.common.errors import UserError
+    from emu.common.numbers import parse_signed_int
 
     try:
         return parse_signed_int(str(text))
@@ -128,7 +128,7 @@ def parse_step_statement(text: str, what: str) -> tuple[int, list[int]]:
     With commas, every field counts: an empty one is a joint of 0 (VII-A:
     ``@STEP 50,,1`` moves the shoulder, not the base), and a trailing comma
     leaves the next joint 0.  Without commas, blanks separate the fields."""
-    from emu.errors import UserError
+    from emu.common.errors import UserError
 
     body = text.strip()
     if body.upper().startswith("@STEP"):
@@ -148,7 +148,7 @@ def parse_step_statement(text: str, what: str) -> tuple[int, list[int]]:
 
 
 def _check_output(path: str | None, option: str, suffixes: tuple[str, ...] | None) -> None:
-    from emu.errors import UserError
+    from emu.common.errors import UserError
 
     if path is None:
         return
@@ -182,9 +182,9 @@ def _emulated_time(tstates: int) -> str:
 # --------------------------------------------------------------------------- running
 
 def run(args) -> int:
-    from emu import armbasic
-    from emu import step_analysis as sa
-    from emu.errors import UserError
+    from emu.minimover import armbasic
+    from emu.minimover import step_analysis as sa
+    from emu.common.errors import UserError
     from peripherals.minimover import NO_SLIP_RATES
 
     if len(args.joints) > 6:
@@ -256,9 +256,9 @@ def run(args) -> int:
 
 
 def _traced_calls(runner, statements, cont, path) -> list:
-    """--trace: the same calls, stepped and written to ``path`` whole (emu/steptrace.py)."""
-    from emu.files import atomic_write
-    from emu.steptrace import traced
+    """--trace: the same calls, stepped and written to ``path`` whole (emu/minimover/steptrace.py)."""
+    from emu.common.files import atomic_write
+    from emu.minimover.steptrace import traced
 
     calls, counts = [], []
 
@@ -278,8 +278,8 @@ def _traced_calls(runner, statements, cont, path) -> list:
 
 
 def parse_address(text: str) -> int:
-    from emu.errors import UserError
-    from emu.numbers import address_arg
+    from emu.common.errors import UserError
+    from emu.common.numbers import address_arg
 
     try:
         return address_arg(text)
@@ -293,7 +293,7 @@ def _coupling() -> int:
 
 
 def write_outputs(runner, calls, args) -> list[str]:
-    from emu import step_analysis as sa
+    from emu.minimover import step_analysis as sa
 
     written = []
     if args.events:
@@ -326,7 +326,7 @@ def _describe_port(runner) -> str:
 
 
 def report_text(runner, calls) -> str:
-    from emu import step_analysis as sa
+    from emu.minimover import step_analysis as sa
     from emu.z80.isa import hex_number
     from peripherals.minimover import HAND, JOINT_NAMES, MOTOR_COUNT, MOTOR_NAMES, PORT_AS_LISTED
 
@@ -437,6 +437,6 @@ def _final_pose_lines(runner) -> list[str]:
 
 
 def report_json(runner, calls) -> dict:
-    """The JSON document (:func:`emu.step_analysis.step_report`)."""
-    from emu import step_analysis as sa
+    """The JSON document (:func:`emu.minimover.step_analysis.step_report`)."""
+    from emu.minimover import step_analysis as sa
     return sa.step_report(runner, calls)

@@ -1,7 +1,7 @@
 """``mm5 timing``: the claim of VII-A -- "Delay = 1.2 + 0.03 D (milliseconds)"
 -- measured on the original Table 17 bytes.
 
-A thin face over :mod:`emu.timing_experiment` (what is measured and how is
+A thin face over :mod:`emu.minimover.timing_experiment` (what is measured and how is
 described there; docs/timing.md explains the numbers from the instruction
 timings): parse the sweeps, run the experiment with a progress line on a
 terminal, render the report, the JSON or the plot.
@@ -15,8 +15,8 @@ import os
 import re
 import sys
 
-from emu.files import output_path
-from emu.timing_experiment import DEFAULT_CONTS, DEFAULT_DELAYS, DEFAULT_STEPS, TABLE_3_STEPS
+from emu.common.files import output_path
+from emu.minimover.timing_experiment import DEFAULT_CONTS, DEFAULT_DELAYS, DEFAULT_STEPS, TABLE_3_STEPS
 
 NAME = "timing"
 HELP = """Measure VII-A's step period 1.2 + 0.03 D ms on the emulated Table 17 driver (D and CONT sweeps, 1-6 motors, Table 3):
@@ -40,13 +40,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _user_error(message):
-    from emu.errors import UserError
+    from emu.common.errors import UserError
     return UserError(message)
 
 
 def parse_int_list(text: str | None, default, option: str, lo: int, hi: int) -> list[int]:
     """'0,50,100' (or blanks between) through the one number reader: 7EH, 0x7E too."""
-    from emu.numbers import parse_signed_int
+    from emu.common.numbers import parse_signed_int
 
     if text is None:
         return list(default)
@@ -68,8 +68,8 @@ def parse_int_list(text: str | None, default, option: str, lo: int, hi: int) -> 
 # --------------------------------------------------------------------------- reporting
 
 def report_text(results) -> str:
-    from emu import driver_model as dm
-    from emu.timing_experiment import all_agree
+    from emu.minimover import driver_model as dm
+    from emu.minimover.timing_experiment import all_agree
     from emu.trs80.clock import tstates_to_ms
 
     model = results["model"]
@@ -170,8 +170,8 @@ def plot(results, path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from emu import driver_model as dm
-    from emu.files import save_figure
+    from emu.minimover import driver_model as dm
+    from emu.common.files import save_figure
 
     rows = results["delay_sweep"]
     ds = [r["delay"] for r in rows]
@@ -208,8 +208,8 @@ def _jsonable(value):
 
 
 def run(args) -> int:
-    from emu import driver_model as dm
-    from emu.errors import UserError
+    from emu.minimover import driver_model as dm
+    from emu.common.errors import UserError
 
     delays = parse_int_list(args.delays, DEFAULT_DELAYS, "--delays", 0, dm.max_delay(1))
     conts = parse_int_list(args.conts, DEFAULT_CONTS, "--conts", 0, 0xFFFF)
@@ -226,10 +226,10 @@ def run(args) -> int:
         if not os.path.isdir(folder):
             raise UserError(f"--plot {args.plot}: folder {folder} does not exist")
     if args.plot is not None:
-        from emu.step_analysis import require_matplotlib
+        from emu.minimover.step_analysis import require_matplotlib
         require_matplotlib("--plot")
-    from emu.progress import Progress
-    from emu.timing_experiment import measure_all
+    from emu.common.progress import Progress
+    from emu.minimover.timing_experiment import measure_all
 
     with Progress("mm5 timing", 0, unit=" measurements", quiet=args.quiet) as bar:
         def progress(done, total):

@@ -16,7 +16,8 @@ import argparse
 import sys
 
 from emu.commands import run as run_command
-from emu.files import atomic_write, output_path
+from emu.common.files import atomic_write, output_path
+from emu.tracing import LastStep, screen_lines, trace_lines, trace_records, where_text  # noqa: F401
 
 NAME = "trace"
 HELP = """Trace a program instruction by instruction: T-state, address, bytes, mnemonic, registers, port I/O:
@@ -47,145 +48,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "address, data, pins r w m i 1 f (/RD /WR /MREQ /IORQ /M1 /RFSH)")
 
 
-def _header() -> str:
-    return (f"{'T-state':>10}  {'PC':4}  {'bytes':<8}  {'instruction':<20} {'took':>4}  "
-            "AF   BC   DE   HL   IX   IY   SP   flags     I/O")
-
-
-def _io_text(record: dict) -> str:
-    return " ".join(
-        f"{'OUT' if io['dir'] == 'w' else 'IN'} {io['port']:02X}H{'<-' if io['dir'] == 'w' else '->'}"
-        f"{io['value']:02X}H@+{io['tstate'] - record['tstate']}" for io in record["io"])
-
-
-def _line(record: dict) -> str:
-    state = record["registers"]
-    af = state["a"] << 8 | state["f"]
-    bc = state["b"] << 8 | state["c"]
-    de = state["d"] << 8 | state["e"]
-    hl = state["h"] << 8 | state["l"]
-    return (f"{record['tstate']:>10}  {record['pc']:04X}  {record['bytes']:<8}  "
-            f"{record['instruction']:<20} {record['took']:>4}  {af:04X} {bc:04X} {de:04X} "
-            f"{hl:04X} {state['ix']:04X} {state['iy']:04X} {state['sp']:04X} "
-            f"{run_command.flag_text(state['f'])}  {_io_text(record)}").rstrip()
-
-
-class LastStep:
-    """A cycle-engine sink keeping the last step's bus states (for --cycles)
-    and passing every step on (to a --vcd recorder)."""
-
-    def __init__(self, then=None) -> None:
-        self.then = then
-        self.start, self.states = 0, []
-
-    def __call__(self, start, states) -> None:
-        self.start, self.states = start, states
-        if self.then is not None:
-            self.then(start, states)
-
-
-def trace_records(machine, max_instructions: int, max_tstates: int, source=None,
-                  breaks=(), until: int | None = None, interrupted=lambda: False,
-                  cycles: LastStep | None = None):
-    """Step ``machine`` and yield what happened, as JSON-ready dicts:
-    ``{"label": NAME}`` before an instruction at a labelled address (with
-    symbols), ``{"break": PC, "tstate": T, "registers": {...}}`` where PC
-    reaches a --break address, one ``{"tstate", "pc", "bytes",
-    "instruction", "took", "registers", "io"}`` per instruction, and last
-    ``{"end": REASON, "tstates": T spent, "pc": PC, ...}`` with REASON 'halt',
-    'until', 'budget' (T-states), 'instructions' or 'stopped'."""
-    from emu.z80.disasm import disassemble_one
-
-    cpu = machine.cpu
-    memory = machine.bus.memory
-    breaks = set(breaks)
-    start = cpu.tstates
-    machine.record_io(True)
-    executed = 0
-    while True:
-        pc = cpu.get_state()["pc"]
-        spent = cpu.tstates - start
-        if interrupted():
-            yield {"end": "stopped", "tstates": spent, "pc": pc}
-            return
-        if until is not None and pc == until and executed:
-            yield {"end": "until", "tstates": spent, "pc": pc}
-            return
-        if spent >= max_tstates:
-            yield {"end": "budget", "tstates": spent, "pc": pc, "budget": max_tstates}
-            return
-        if executed >= max_instructions:
-            yield {"end": "instructions", "tstates": spent, "pc": pc,
-                   "budget": max_instructions}
-            return
-        if source is not None and source.label_at(pc):
-            yield {"label": source.label_at(pc), "pc": pc}
-        if pc in breaks:
-            yield {"break": pc, "tstate": cpu.tstates, "registers": cpu.get_state()}
-        before = cpu.tstates
-        decoded = disassemble_one(memory, pc)
-        taken = machine.step()
-        executed += 1
-        state = cpu.get_state()
-        io = [{"dir": e.direction, "port": e.port, "value": e.value, "tstate": e.tstate}
-              for e in machine.take_io_events()]
-        record = {"tstate": before, "pc": pc, "bytes": decoded.data.hex().upper(),
-                  "instruction": decoded.text, "took": taken, "registers": state, "io": io}
-        if cycles is not None:
-            record["cycles"] = [list(entry) for entry in cycles.states]
-        yield record
-        if state["halted"]:
-            spent = cpu.tstates - start
-            late = spent > max_tstates
-            yield {"end": "budget" if late else "halt", "tstates": spent, "pc": pc,
-                   "budget": max_tstates, "late_halt": late}
-            return
-
-
-def trace_lines(records, source=None, as_json: bool = False):
-    """Render trace_records as text lines (or JSON lines)."""
-    import json
-
-    from emu.z80.cycles import format_states
-
-    if as_json:
-        for record in records:
-            yield json.dumps(record, separators=(",", ":"))
-        return
-    yield _header()
-    for record in records:
-        if "label" in record:
-            yield f"{record['label']}:"
-        elif "break" in record:
-            where = run_command.where_text(source, record["break"]) if source else \
-                f"{record['break']:04X}H"
-            yield f"-- break at {where}, T={record['tstate']}"
-            for line in run_command.register_lines(record["registers"]):
-                yield "   " + line
-        elif "end" in record:
-            yield _end_line(record, source)
-        else:
-            yield _line(record)
-            if "cycles" in record:
-                yield from format_states(record["tstate"], record["cycles"])
-
-
-def _end_line(record: dict, source) -> str:
-    end, spent, pc = record["end"], record["tstates"], record["pc"]
-    if end == "halt":
-        return f"-- HALT at {pc:04X}H after {spent} T-states"
-    if end == "until":
-        where = run_command.where_text(source, pc) if source else f"{pc:04X}H"
-        return f"-- --until {where} reached after {spent} T-states"
-    if end == "budget" and record.get("late_halt"):
-        return f"-- HALT at {pc:04X}H after {spent} T-states: past the budget of {record['budget']}"
-    if end == "budget":
-        return f"-- T-state budget of {record['budget']} spent ({spent} T-states)"
-    if end == "instructions":
-        return f"-- stopped after {record['budget']} instructions ({spent} T-states)"
-    return f"-- interrupted at {pc:04X}H after {spent} T-states"
-
-
 def _with_screen(lines, machine, as_json: bool):
     """--screen: the trace, then the Model I's screen as it is at the end."""
     import json
@@ -194,12 +56,12 @@ def _with_screen(lines, machine, as_json: bool):
     if as_json:
         yield json.dumps({"screen": machine.render_screen().split("\n")})
     else:
-        yield from run_command.screen_lines(machine)
+        yield from screen_lines(machine)
 
 
 def run(args) -> int:
     from emu.debugger import interrupt_on_sigint
-    from emu.errors import BudgetExceeded
+    from emu.common.errors import BudgetExceeded
 
     blocks, entry = run_command.load_program(args)
     source, breaks, until = run_command.debug_targets(args)
@@ -244,7 +106,7 @@ def run(args) -> int:
     end = ends[-1]
     state = machine.cpu.get_state()
     if end["end"] == "budget":
-        until_text = None if until is None else run_command.where_text(source, until)
+        until_text = None if until is None else where_text(source, until)
         raise BudgetExceeded(run_command.budget_message(args.max_tstates, state, end["tstates"],
                                                         end.get("late_halt", False), until_text))
     if end["end"] == "instructions":

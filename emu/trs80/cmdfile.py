@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from emu.errors import UserError
+from emu.common.errors import UserError
 
 LOAD_BLOCK = 0x01
 TRANSFER = 0x02

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 from typing import Iterable, Protocol
 
-from emu.errors import UserError
+from emu.common.errors import UserError
 
 PORT_COUNT = 256
 OPEN_BUS = 0xFF

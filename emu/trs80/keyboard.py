@@ -21,7 +21,7 @@ on its direct fast path like any other memory.
 
 from __future__ import annotations
 
-from emu.errors import UserError
+from emu.common.errors import UserError
 
 KEYBOARD_START = 0x3800
 KEYBOARD_END = 0x3C00  # exclusive

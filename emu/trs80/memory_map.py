@@ -33,7 +33,7 @@ from __future__ import annotations
 import os
 from typing import Callable
 
-from emu.errors import UserError
+from emu.common.errors import UserError
 from emu.z80.bus import Bus
 from emu.trs80.iobus import IOBus
 from emu.trs80.keyboard import KEYBOARD_END, KEYBOARD_START, Keyboard

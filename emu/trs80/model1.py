@@ -29,12 +29,12 @@ from __future__ import annotations
 
 import os
 
-from emu.errors import UserError
+from emu.common.errors import UserError
 from emu.machine import HALT_OPCODE, HALT_TSTATES, IOEvent, Machine
 from emu.trs80.clock import CLOCK_HZ, HEARTBEAT_TSTATES
 from emu.trs80.iobus import CassettePortFF, IOBus
 from emu.trs80.memory_map import LATCH_HEARTBEAT, RAM_START, Model1Memory
-from emu.trs80.scheduler import EventScheduler
+from emu.scheduler import EventScheduler
 
 HEARTBEAT_EVENT = "EI heartbeat"
 __all__ = ["Model1", "HALT_OPCODE", "HALT_TSTATES", "HEARTBEAT_EVENT"]

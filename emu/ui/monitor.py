@@ -19,7 +19,7 @@ import shlex
 import signal
 import sys
 
-from emu.errors import UserError
+from emu.common.errors import UserError
 from emu.ui.session import FLAG_NAMES, Session, flag_text, registers_of
 
 PROMPT = "(mm5) "

@@ -49,7 +49,7 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from importlib import resources
 from urllib.parse import parse_qs, urlparse
 
-from emu.errors import UserError
+from emu.common.errors import UserError
 from emu.ui.session import Session
 
 STATIC_FILES = {"lab.html": "text/html; charset=utf-8", "lab.css": "text/css; charset=utf-8",
@@ -160,7 +160,7 @@ def _int(value, what: str) -> int:
     if isinstance(value, int):
         return value
     try:
-        from emu.numbers import parse_int
+        from emu.common.numbers import parse_int
         return parse_int(str(value))
     except (ValueError, TypeError):
         raise UserError(f"{what}: not a whole number: {value!r}") from None

@@ -12,7 +12,7 @@ reports.
 What a session can start on (``Session.for_*``):
 
 * ``for_step(D, J1..J6)``: the Table 17 driver prepared for one ``@STEP``
-  exactly as :class:`emu.armbasic.StepRunner` prepares a call -- the driver
+  exactly as :class:`emu.minimover.armbasic.StepRunner` prepares a call -- the driver
   assembled for the arm's port and loaded at the top 256-byte block of RAM
   (VII-G), CONT and the six DEL words POKEd through the assembler's symbols
   (J6 compensated for J3, VII-A), PC at the ``CALL STEP / HALT`` stub and SP
@@ -36,7 +36,7 @@ import re
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 
-from emu.errors import UserError
+from emu.common.errors import UserError
 from emu.trs80.clock import CLOCK_HZ
 from emu.ui.arm_view import arm_drawing
 from emu.debugger import Debugger, SourceMap, Stop
@@ -238,8 +238,8 @@ class Session:
         self.machine.attach_card(self.card)
 
     def _build_step(self, delay, joints, arm=1, cont=None) -> None:
-        from emu import driver_model as dm
-        from emu.armbasic import (StepRunner, compensate_hand, delay_to_cont, check_cont,
+        from emu.minimover import driver_model as dm
+        from emu.minimover.armbasic import (StepRunner, compensate_hand, delay_to_cont, check_cont,
                                   normalise_joints)
 
         runner = StepRunner(arm, arm=self.spec.arm())
@@ -622,7 +622,7 @@ class Session:
         events = self.arm.step_events
         origin = None
         if self.spec.kind == "step":
-            from emu.armbasic import CALL_TSTATES
+            from emu.minimover.armbasic import CALL_TSTATES
             origin = CALL_TSTATES      # STEP's first T-state: the stub's CALL from 0
         rows = []
         last: dict[int, int] = {}

@@ -139,8 +139,8 @@ def read_symbols(text: str, where: str = "symbols") -> dict[int, str]:
     ``7000H NAME`` / ``NAME 7000H`` pairs.  Of two names for one address
     the first is kept, a label (``; code-relative``, ``; data-relative``)
     before a constant (``; absolute``, as ``mm5 asm --symbols`` marks them)."""
-    from emu.errors import UserError
-    from emu.numbers import parse_int
+    from emu.common.errors import UserError
+    from emu.common.numbers import parse_int
 
     out: dict[int, str] = {}
     constants: dict[int, str] = {}   # "; absolute" EQUs: used only where no label is

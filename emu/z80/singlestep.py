@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Iterator
 
-from emu.errors import UserError
+from emu.common.errors import UserError
 from emu.z80.bus import Bus
 
 # The register fields of a SingleStepTests state (UPSTREAM_README.md), in

@@ -15,14 +15,14 @@ Timing is that of the engine: one sample per T-state, the SingleStepTests
 "simplified" strobes (emu/z80/cycles.py): /MREQ with /RD or /WR for one
 T-state, /IORQ in T3 of an I/O cycle, /M1 in T1-T2 of an opcode fetch,
 /RFSH in T3-T4 with MREQ then (the refresh /MREQ is shown as asserted here,
-as it is on the pin).  ``signals()`` gives them as emu/vcd.py ``Signal``s,
+as it is on the pin).  ``signals()`` gives them as emu/common/vcd.py ``Signal``s,
 to write alone (:func:`write_bus_vcd`) or beside other signals (the arm's
 latches: ``mm5 step --vcd F --bus``).
 """
 
 from __future__ import annotations
 
-from emu.vcd import Signal, write_vcd
+from emu.common.vcd import Signal, write_vcd
 
 STROBES = ("nM1", "nMREQ", "nIORQ", "nRD", "nWR", "nRFSH")
 

@@ -1,6 +1,6 @@
 """The manual's programs (examples/), each run end to end and checked by what
 the arm did: every @ command runs ARMBASIC's Z-80 routines and the Table 17
-driver on the emulated Model I (emu/arm_session.py), the arm model and its
+driver on the emulated Model I (emu/minimover/arm_session.py), the arm model and its
 table-top world (peripherals/world.py) answer."""
 
 import math
@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from emu.basic import Interpreter
-from emu.basic.arm import open_host
+from emu.minimover.basic_arm import open_host
 from peripherals import kinematics as kin
 from peripherals.arm import ArmPose
 
@@ -159,7 +159,7 @@ BOX_AT_A = dict(name="A", x=8.0, y=0.0, size_x=0.7, size_y=0.9, size_z=1.0)
 
 
 def run_table13(height):
-    from emu.arm_session import ArmSession
+    from emu.minimover.arm_session import ArmSession
     from peripherals.world import Box, build_world
     src = load("table13_fixed.bas").replace("101 H=8.1", f"101 H={height}")
     # DATA 10000's point: the fingertips on the table, hand down (our start pose

@@ -5,7 +5,7 @@ unstacked and returned to their initial position; telling the computer to go
 to the final position will stack them once again."
 
 The lesson (positions, key script, world, INPUT lines) comes from the arm's
-geometry (emu/basic/stacking.py); the program is examples/table14_fixed.bas
+geometry (emu/minimover/stacking.py); the program is examples/table14_fixed.bas
 run by the interpreter, every @ command on ARMBASIC's Z-80 routines and the
 Table 17 driver, and the result is read off the world's boxes."""
 
@@ -14,9 +14,10 @@ from pathlib import Path
 
 import pytest
 
-from emu.basic import Interpreter, stacking
-from emu.basic.arm import open_host
-from emu.basic.runner import parse_start
+from emu.basic import Interpreter
+from emu.minimover import stacking
+from emu.minimover.basic_arm import open_host
+from emu.minimover.basic_runner import parse_start
 from peripherals.world import load_world_file
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -118,7 +119,7 @@ def test_the_examples_lesson_files_are_the_generators():
 
 
 def test_every_vertical_move_has_both_joints_turning_one_way():
-    """The property the exact reverse rests on (emu/basic/stacking.py): between
+    """The property the exact reverse rests on (emu/minimover/stacking.py): between
     a position above a box and the one down at it, the shoulder and elbow
     registers both change, in the directions that lower the hand."""
     plan = stacking.plan(10)

@@ -1,7 +1,7 @@
 """``mm5 checkout``: Section II-C on the emulated Model I, with the manual's numbers."""
 
 from emu.cli import main
-from emu.checkout import run_checkout
+from emu.minimover.checkout import run_checkout
 
 
 def test_arm_1_passes_with_the_manuals_numbers(capsys):
@@ -44,7 +44,7 @@ def test_programs_assembled_from_source_are_the_zilog_encodings():
     """asm/checkout_*.asm, assembled with the arm's ports, give the bytes the
     Zilog manual's encodings give for the same instructions (typed here from
     UM0080, not from our assembler)."""
-    from emu.checkout import in_program, out_loop_program
+    from emu.minimover.checkout import in_program, out_loop_program
 
     assert out_loop_program(0x98, 10) == bytes([
         0x0E, 0x98,   # LD C,98H

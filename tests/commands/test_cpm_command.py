@@ -62,7 +62,7 @@ def test_progress_line_only_on_a_terminal(tmp_path, capsys, monkeypatch):
     import io
 
     from emu import cpm as cpm_module
-    from emu.progress import Progress
+    from emu.common.progress import Progress
 
     program = tmp_path / "loop.com"
     program.write_bytes(FOREVER)

@@ -116,7 +116,7 @@ def test_progress_line_on_a_terminal_ends_where_the_plain_run_ends(tmp_path, cap
     """A long run shows a progress line when stderr is a terminal; cutting the
     run into chunks for it changes nothing: same T-state, same registers."""
     import emu.commands.run as run_command
-    import emu.progress as progress
+    import emu.common.progress as progress
 
     # LD BC,0 / loop: DEC BC / LD A,B / OR C / JR NZ,loop / HALT: 1,703,945 T
     delay = bytes([0x01, 0x00, 0x00, 0x0B, 0x78, 0xB1, 0x20, 0xFB, 0x76])

@@ -8,7 +8,7 @@ import os
 import numpy as np
 import pytest
 
-from emu import driver_model as dm
+from emu.minimover import driver_model as dm
 from emu.cli import main
 from emu.trs80.clock import CLOCK_HZ
 from peripherals.run_record import read_events_csv, read_vcd
@@ -201,7 +201,7 @@ def test_documented_maximum_d_runs(capsys):
 
 
 def test_load_ending_at_the_last_ram_byte_runs(capsys):
-    from emu.armbasic import StepRunner
+    from emu.minimover.armbasic import StepRunner
     top = 0x8000 - StepRunner.footprint()          # 16K: RAM ends at 7FFFH
     code, out, err = run_cli(capsys, "50", "3", "--load", f"{top:04X}H", "--json")
     assert code == 0, err
@@ -211,7 +211,7 @@ def test_load_ending_at_the_last_ram_byte_runs(capsys):
 
 
 def test_long_run_is_refused_before_it_starts_with_the_expected_time(capsys):
-    from emu import step_analysis as sa
+    from emu.minimover import step_analysis as sa
     expected = sa.expected_tstates([32767, 0, 0, 0, 0, 0], dm.cont_for_delay(32003))
     code, out, err = run_cli(capsys, "32003", "32767")
     assert code == 2 and out == ""
@@ -229,8 +229,8 @@ def test_max_tstates_budget_is_checked_and_1e300_refused(capsys):
 
 
 def test_expected_tstates_is_the_measured_length(capsys):
-    from emu import step_analysis as sa
-    from emu.armbasic import StepRunner
+    from emu.minimover import step_analysis as sa
+    from emu.minimover.armbasic import StepRunner
     runner = StepRunner(1)
     for words, cont in (([21, 3, 0, 0, 0, 0], 126), ([-5, 7, 0, -7, 2, 1], 23),
                         ([0] * 6, 1), ([-300, 2, 0, 0, 0, 299], 0x10)):

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from emu import driver_model as dm
+from emu.minimover import driver_model as dm
 from emu.cli import main
 from emu.trs80.clock import CLOCK_HZ
 

@@ -61,7 +61,7 @@ def arm_fingerprint(arm) -> dict:
 
 
 def call_fingerprint(call) -> dict:
-    """A StepCall (emu/armbasic.py) or an ARMBASIC CommandResult."""
+    """A StepCall (emu/minimover/armbasic.py) or an ARMBASIC CommandResult."""
     out = {"tstates": call.tstates, "start": call.start_tstate,
            "events_digest": _digest(call.events), "latch_digest": _digest(call.latch_writes),
            "steps_made": list(call.steps_made), "slipped": list(call.slipped),
@@ -86,12 +86,12 @@ def _error(fn) -> str:
 # -- driving the arm through the Z-80 driver ----------------------------------------------
 
 def _runner(make_arm, **kwargs):
-    from emu.armbasic import StepRunner
+    from emu.minimover.armbasic import StepRunner
     return StepRunner(1, arm=make_arm(**kwargs))
 
 
 def _session(make_arm, **kwargs):
-    from emu.arm_session import ArmSession
+    from emu.minimover.arm_session import ArmSession
     return ArmSession(world=kwargs.get("world"), arm_factory=lambda number: make_arm(**kwargs))
 
 

@@ -3,7 +3,7 @@ VI-B port tables, VI-C Table 4, VI-D and II-C (15 / 143), VI-E and Table 16, IX-
 
 import pytest
 
-from emu.errors import UserError
+from emu.common.errors import UserError
 from emu.trs80.iobus import IOBus
 from peripherals.minimover_card import (MOTOR_NAMES, PHASE_TABLE, MiniMoverCard,
                                         describe_pattern, energised_windings,

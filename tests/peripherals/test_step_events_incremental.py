@@ -4,7 +4,7 @@ piece by piece is the record read once."""
 
 import numpy as np
 
-from emu.arm_session import ArmSession
+from emu.minimover.arm_session import ArmSession
 
 
 def test_step_events_read_after_each_command_equal_one_read_at_the_end():

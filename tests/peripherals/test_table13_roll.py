@@ -11,7 +11,7 @@ import math
 
 import pytest
 
-from emu.arm_session import ArmSession
+from emu.minimover.arm_session import ArmSession
 from peripherals import kinematics as kin
 from peripherals.arm import ArmPose
 from peripherals.world import build_world, parse_box_spec

@@ -11,7 +11,7 @@ import pytest
 
 import asm
 from emu.cli import main as mm5_main
-from emu.errors import UserError
+from emu.common.errors import UserError
 from tools.assemble import assemble_source
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -7,7 +7,7 @@ import re
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 import asm
-from emu.errors import UserError
+from emu.common.errors import UserError
 from tools.assemble import Program, assemble_source
 
 DRIVER_LINES = asm.source_path().read_text(encoding="utf-8").splitlines()[:163]

@@ -6,8 +6,8 @@ from __future__ import annotations
 import pytest
 
 from emu.cli import main as mm5_main
-from emu.errors import UserError
-from emu.numbers import parse_decimal, parse_int, parse_signed_int
+from emu.common.errors import UserError
+from emu.common.numbers import parse_decimal, parse_int, parse_signed_int
 from emu.z80.disasm import disassemble, disassemble_one
 from tools.assemble import assemble_file, assemble_source
 

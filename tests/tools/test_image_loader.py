@@ -9,7 +9,7 @@ import pytest
 
 import asm
 from emu.cli import main as mm5_main
-from emu.errors import UserError
+from emu.common.errors import UserError
 from emu.z80.disasm import listing, read_symbols
 from tools.assemble import assemble_file, output_bytes
 from tools.objformats import (detect_format, intel_hex, load_image, read_intel_hex,

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from emu.errors import UserError
+from emu.common.errors import UserError
 from tools.assemble import AssemblyErrors, assemble_file, assemble_source
 from tools.macros import split_arguments, substitute
 

@@ -2,7 +2,7 @@
 
 import pytest
 
-from emu.errors import UserError
+from emu.common.errors import UserError
 from emu.trs80.cmdfile import parse_cmd
 
 

@@ -3,7 +3,7 @@ unclaimed OUTs recorded with their T-state, port FF minimal."""
 
 import pytest
 
-from emu.errors import UserError
+from emu.common.errors import UserError
 from emu.trs80.iobus import CassettePortFF, IOBus
 
 

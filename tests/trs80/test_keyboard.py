@@ -3,7 +3,7 @@ the selected rows are OR'd, a pressed key reads 1, the Model I layout."""
 
 import pytest
 
-from emu.errors import UserError
+from emu.common.errors import UserError
 from emu.trs80.memory_map import Model1Memory
 
 # The Model I layout (trs80-model1-notes.md, from the MAME and xtrs key tables):

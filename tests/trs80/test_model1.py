@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from emu.errors import BudgetExceeded, UserError
+from emu.common.errors import BudgetExceeded, UserError
 from emu.trs80.clock import CLOCK_HZ, HEARTBEAT_TSTATES
 from emu.trs80.memory_map import ROM_SIZE
 from emu.trs80.model1 import Model1

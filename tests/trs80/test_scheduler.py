@@ -1,4 +1,4 @@
-from emu.trs80.scheduler import EventScheduler
+from emu.scheduler import EventScheduler
 
 
 def test_periodic_events_do_not_drift_and_ties_fire_in_order():

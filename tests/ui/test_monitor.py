@@ -8,7 +8,7 @@ import re
 import signal
 import threading
 
-from emu.armbasic import StepRunner
+from emu.minimover.armbasic import StepRunner
 from emu.cli import main
 from emu.ui.monitor import Monitor, run_monitor
 from emu.ui.session import Session

@@ -8,8 +8,8 @@ import json
 
 import pytest
 
-from emu.armbasic import CALL_TSTATES, StepRunner
-from emu.errors import UserError
+from emu.minimover.armbasic import CALL_TSTATES, StepRunner
+from emu.common.errors import UserError
 from emu.trs80.model1 import HALT_TSTATES
 from emu.ui.session import Session
 

@@ -667,7 +667,7 @@ def test_model1_heartbeat_interrupts_at_the_same_boundaries():
 
 
 def test_table17_step_events_identical():
-    from emu.armbasic import StepRunner
+    from emu.minimover.armbasic import StepRunner
     calls = []
     for engine in ENGINES:
         runner = StepRunner(1, engine=engine)

@@ -6,7 +6,7 @@ import pytest
 
 from emu.cli import main
 from emu.trs80.clock import CLOCK_HZ
-from emu.vcd import read_vcd, tstate_to_ns
+from emu.common.vcd import read_vcd, tstate_to_ns
 from peripherals.run_record import MOTOR_NAMES
 
 # 8000  3E 42      LD A,42H       7 T
@@ -91,7 +91,7 @@ def test_vcd_name_is_checked_before_the_run(program, tmp_path, capsys):
 def test_step_vcd_bus_shows_the_latch_strobe_at_the_cards_tstate(tmp_path, capsys):
     """Table 17: every OUT (C),D's /IORQ /WR T-state is the T-state the card
     stamps its latch write with, and the latch vector changes right there."""
-    from emu import armbasic
+    from emu.minimover import armbasic
     from emu.z80.cycles import CycleEngine
     from emu.z80.vcd import BusRecorder
 

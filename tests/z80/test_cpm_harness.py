@@ -14,7 +14,7 @@ import io
 import pytest
 
 from emu.cpm import BDOS_ENTRY, CpmHarness, load_com, run_com, zex_tests
-from emu.errors import BudgetExceeded, UserError
+from emu.common.errors import BudgetExceeded, UserError
 
 BDOS_TRAP = 10 + 10  # JP BDOS_ENTRY, RET (the trap HALT is free)
 WARM_BOOT_HALT = 0   # the warm-boot trap is free too

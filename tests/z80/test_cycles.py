@@ -16,7 +16,7 @@ import json
 
 import pytest
 
-from emu import armbasic
+from emu.minimover import armbasic
 from emu.conformance_data import conformance_dir
 from emu.z80 import isa
 from emu.z80.bus import FlatBus

@@ -9,7 +9,7 @@ import json
 import pytest
 
 from emu.conformance_data import conformance_dir
-from emu.errors import UserError
+from emu.common.errors import UserError
 from emu.z80 import singlestep
 from emu.z80.singlestep import REGISTER_FIELDS, format_difference, load_tests, run_file, run_test
 

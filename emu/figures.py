@@ -1,16 +1,16 @@
 """Regenerate the figures in docs/figures from the code that draws them.
 
-    python -m tools.figures [FOLDER]        (default: docs/figures)
+    python -m emu.figures [FOLDER]        (default: docs/figures)
 
 * driver_fig29_static.png -- Figure 29 (@STEP 50,21,3) from the static model,
-  emu.driver_model.plot_step_timing;
+  emu.minimover.step_analysis.plot_schedule_timing;
 * driver_period_vs_delay.png -- the static pass period against D,
-  emu.driver_model.plot_period_vs_delay;
+  emu.minimover.step_analysis.plot_period_vs_delay;
 * step_fig29.png -- Figure 29 measured on the emulated Model I
   (``mm5 step 50 21 3 --plot``);
 * timing_period_vs_delay.png -- the measured periods of ``mm5 timing --plot``.
 
-Every figure is written whole (emu.files.save_figure).
+Every figure is written whole (emu.common.files.save_figure).
 """
 
 from __future__ import annotations
@@ -22,22 +22,22 @@ FIGURES = Path(__file__).resolve().parent.parent / "docs" / "figures"
 
 
 def make_figures(folder: Path = FIGURES) -> list[Path]:
-    from emu import driver_model as dm
-    from emu import step_analysis as sa
-    from emu.armbasic import StepRunner
+    from emu.minimover import driver_model as dm
+    from emu.minimover import step_analysis as sa
+    from emu.minimover.armbasic import StepRunner
     from emu.commands import timing
-    from emu.timing_experiment import measure_all
+    from emu.minimover.timing_experiment import measure_all
 
     folder = Path(folder)
     written = []
     cont = dm.cont_for_delay(50)
     schedule = dm.latch_schedule([21, 3, 0, 0, 0, 0], cont)
     path = folder / "driver_fig29_static.png"
-    dm.plot_step_timing(schedule, path, f"@STEP 50,21,3 (CONT {cont}): Figure 29 from the "
+    sa.plot_schedule_timing(schedule, path, f"@STEP 50,21,3 (CONT {cont}): Figure 29 from the "
                                         "static model")
     written.append(path)
     path = folder / "driver_period_vs_delay.png"
-    dm.plot_period_vs_delay(path)
+    sa.plot_period_vs_delay(path)
     written.append(path)
     runner = StepRunner(1)
     path = folder / "step_fig29.png"

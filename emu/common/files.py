@@ -37,7 +37,7 @@ import sys
 import tempfile
 from typing import IO, Callable, Iterable
 
-from emu.errors import UserError
+from emu.common.errors import UserError
 
 STDOUT = "-"
 

@@ -25,7 +25,7 @@ TRS-80 Model I, running the driver's own bytes:
    (``CONT``, ``ARRAY`` + 2i), starts the CPU at the stub and runs it to the
    stub's HALT with a T-state budget computed from the step counts and CONT
    (an upper bound on the driver's path lengths, so a wrong program can never
-   hang the run: :class:`emu.errors.BudgetExceeded`).
+   hang the run: :class:`emu.common.errors.BudgetExceeded`).
 4. The machine, the card and the arm live as long as the runner: the PHASE
    bytes in the data segment and the arm's rotors carry over from one @STEP
    to the next, as they did on the real TRS-80 between BASIC statements.
@@ -44,7 +44,7 @@ The @STEP rules of VII-A that are ARMBASIC's and not the driver's:
 * J6 is compensated for J3 (IV-C: the elbow's cable changes the hand
   opening): DEL[5] = J6 + ELBOW_TO_HAND_COUPLING x J3 (the arm model's
   coupling, peripherals/arm.py), so an elbow move leaves the hand as it was;
-* D is turned into CONT by :func:`emu.driver_model.cont_for_delay` -- the
+* D is turned into CONT by :func:`emu.minimover.driver_model.cont_for_delay` -- the
   CONT whose pass period with one motor stepping is nearest 1.2 + 0.03 D ms
   (CONT = round(23.496 + 2.04702 D), docs/driver.md section 7); D is
   0..32003.  A caller may give CONT directly instead.
@@ -62,10 +62,11 @@ from typing import Sequence
 
 import numpy as np
 
-from emu import driver_model as dm
-from emu.driver_model import CONT_MAX, CONT_MIN, check_cont  # noqa: F401 (the one CONT check, re-exported)
-from emu.errors import BudgetExceeded, UserError
+from emu.minimover import driver_model as dm
+from emu.minimover.driver_model import CONT_MAX, CONT_MIN, check_cont  # noqa: F401 (the one CONT check, re-exported)
+from emu.common.errors import BudgetExceeded, UserError
 from emu.trs80.clock import tstates_to_ms
+from emu.trs80.memory_map import RAM_START
 from emu.trs80.model1 import HALT_OPCODE, HALT_TSTATES
 
 # Motors, joints and ports (VI-B / VII-E: the card's base port for @ARM 1 and
@@ -98,8 +99,7 @@ FINAL_TEST_TSTATES = 19
 def default_load_address(ram_end: int) -> int:
     """Where VII-G's placement rule puts the driver with MEMORY SIZE answered
     with ENTER: the highest 256-byte block of RAM, 7F00H on a 16K Model I
-    (emu.arm_session.placement, which puts ARMBASIC's own code below it)."""
-    from emu.arm_session import placement
+    (:func:`placement`, which puts ARMBASIC's own code below it)."""
     return placement(ram_end, 0).driver
 
 
@@ -354,8 +354,6 @@ class StepRunner:
         return dm.CODE_LENGTH + dm.DATA_LENGTH + STUB_LENGTH + STACK_BYTES
 
     def _check_fit(self, load_address, ram_end: int) -> int:
-        from emu.trs80.memory_map import RAM_START
-
         if isinstance(load_address, bool) or not isinstance(load_address, int):
             raise UserError(f"--load {load_address!r}: not an address")
         need = self.footprint()
@@ -469,16 +467,42 @@ class StepRunner:
         return [dict(e, values=sorted(e["values"])) for _, e in sorted(out.items())]
 
 
-# The step timing diagram (Figure 29 style) is drawn by emu.step_analysis.
+# The step timing diagram (Figure 29 style) is drawn by emu.minimover.step_analysis.
 
 
-# The ARMBASIC session (emu/arm_session.py) builds on this module; it is
-# offered here too, lazily, so ``from emu.armbasic import ArmSession`` works.
-_SESSION_NAMES = ("ArmSession", "CommandResult", "CommandBudgetExceeded")
+#: VII-G places code in whole 256-byte blocks of RAM.
+BLOCK = 0x100
 
 
-def __getattr__(name):
-    if name in _SESSION_NAMES:
-        from emu import arm_session
-        return getattr(arm_session, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+@dataclass
+class Placement:
+    """Where VII-G's rule puts the driver and ARMBASIC."""
+    ram_end: int          # first address past RAM
+    top: int              # MEMORY SIZE rounded down to a block (ARMBASIC ends here)
+    driver: int           # Table 17's STEP (a block boundary)
+    armbasic: int         # ARMBASIC's jump table (a block boundary)
+
+    @property
+    def blocks(self) -> int:
+        return (self.top - self.armbasic) // BLOCK
+
+
+def placement(ram_end: int, armbasic_length: int, memory_size: int | None = None) -> Placement:
+    """VII-G: the driver in the highest 256-byte block below MEMORY SIZE,
+    ARMBASIC in as many blocks as it needs below that."""
+    if memory_size is None:
+        memory_size = ram_end
+    if isinstance(memory_size, bool) or not isinstance(memory_size, int):
+        raise UserError(f"--memory-size {memory_size!r}: not an address")
+    if memory_size > ram_end:
+        raise UserError(f"--memory-size {memory_size}: above the top of RAM "
+                        f"({ram_end} = {ram_end:04X}H)")
+    top = memory_size & ~(BLOCK - 1)
+    driver_length = dm.CODE_LENGTH + dm.DATA_LENGTH
+    driver = top - BLOCK * -(-driver_length // BLOCK)
+    base = driver - BLOCK * -(-armbasic_length // BLOCK)
+    if base < RAM_START:
+        raise UserError(f"--memory-size {memory_size}: ARMBASIC and the driver need "
+                        f"{top - base} bytes below {top:04X}H, and RAM starts at "
+                        f"{RAM_START:04X}H")
+    return Placement(ram_end, top, driver, base)

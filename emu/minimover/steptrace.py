@@ -1,7 +1,7 @@
 """``mm5 step ... --trace FILE``: a real @STEP traced instruction by
 instruction, with the listing's source line beside each instruction.
 
-:func:`traced` runs a block of :class:`emu.armbasic.StepRunner` calls with
+:func:`traced` runs a block of :class:`emu.minimover.armbasic.StepRunner` calls with
 the runner's machine stepped one instruction at a time (``Model1.step``, the
 same core and the same T-states as the full-speed ``Model1.run`` the runner
 uses otherwise), writing one line per instruction:
@@ -55,7 +55,7 @@ class _Tracer:
         """The machine protocol's run_until (emu/machine.py), one instruction
         at a time through ``mm5 trace``'s own stepping (trace_records): 'halt'
         after a HALT, 'until' at T-state ``until``."""
-        from emu.commands.trace import trace_lines, trace_records
+        from emu.tracing import trace_lines, trace_records
 
         cpu = self.machine.cpu
         if cpu.tstates >= until:
@@ -75,7 +75,7 @@ class _Tracer:
 @contextmanager
 def traced(runner, handle):
     """Within the block, every call of ``runner`` is traced into ``handle``."""
-    from emu.commands.trace import trace_lines
+    from emu.tracing import trace_lines
 
     machine = runner.machine
     tracer = _Tracer(machine, source_lines(runner), handle.write)

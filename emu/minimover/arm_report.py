@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import re
 
-from emu import armbasic as ab
-from emu import driver_model as dm
-from emu.errors import UserError
+from emu.minimover import armbasic as ab
+from emu.minimover import driver_model as dm
+from emu.common.errors import UserError
 from emu.trs80.clock import CLOCK_HZ
 
 STATEMENTS = ("@STEP", "@CLOSE", "@SET", "@RESET", "@READ", "@ARM")
@@ -69,7 +69,7 @@ def run_statement(session, name: str, args: tuple):
 
 def check_statement(name: str, args: tuple, what: str) -> None:
     """Argument checks before anything runs (nothing half done)."""
-    from emu.keyscript import parse_key_script
+    from emu.minimover.keyscript import parse_key_script
     try:
         if name == "@STEP":
             ab.compensate_hand(ab.normalise_joints(args[1]), 1)

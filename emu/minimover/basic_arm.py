@@ -1,13 +1,13 @@
 """The arm host: where the interpreter's @ statements, OUT, INP, PEEK and POKE go.
 
 :func:`open_host` is the one place that builds the machinery behind them: an
-:class:`emu.arm_session.ArmSession` (issue 11) -- a Model I running our
+:class:`emu.minimover.arm_session.ArmSession` (issue 11) -- a Model I running our
 reconstruction of ARMBASIC's Z-80 routines (asm/armbasic.asm) and the Table
 17 driver, with the MiniMover-5 card, the arm model and, given ``--world``,
 the table-top world.  Every @ command runs as Z-80 code on that machine, and
 its time is the emulated T-state count of that code (docs/armbasic.md).
 
-The BASIC run's one key script (``mm5 basic --keys``, emu/keyscript.py's
+The BASIC run's one key script (``mm5 basic --keys``, emu/minimover/keyscript.py's
 format) is shared out among the commands that read the keyboard: each @SET
 takes the items up to and including the first that presses the 0 key (VII-C:
 0 ends manual mode), with times counted from that @SET's start; INKEY$ takes
@@ -20,7 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from emu.basic.errors import Stop
-from emu.errors import BudgetExceeded, UserError
+from emu.common.errors import BudgetExceeded, UserError
 
 MOTORS = 6
 END_KEY = "0"
@@ -65,15 +65,15 @@ def split_key_script(script) -> tuple[list, list]:
 
 @dataclass
 class SessionHost:
-    """Arm host over an :class:`emu.arm_session.ArmSession`."""
+    """Arm host over an :class:`emu.minimover.arm_session.ArmSession`."""
 
     session: object
-    key_script: object = None            # an emu.keyscript.KeyScript, or None
+    key_script: object = None            # an emu.minimover.keyscript.KeyScript, or None
     tstate_budget: int | None = None
     commands: list = field(default_factory=list)
 
     def __post_init__(self) -> None:
-        from emu.keyscript import KeyScript
+        from emu.minimover.keyscript import KeyScript
         if self.key_script is None:
             self.key_script = KeyScript(())
         self._groups, self._holds = split_key_script(self.key_script)
@@ -132,7 +132,7 @@ class SessionHost:
         return cmd
 
     def _run(self, method: str, *args, **kwargs):
-        from emu.arm_session import CommandBudgetExceeded
+        from emu.minimover.arm_session import CommandBudgetExceeded
         try:
             getattr(self.session, method)(*args, **kwargs)
         except CommandBudgetExceeded as exc:
@@ -147,7 +147,7 @@ class SessionHost:
         return self._run("close", d)
 
     def set(self, d: int | None) -> ArmCommand:
-        from emu.keyscript import KeyScript
+        from emu.minimover.keyscript import KeyScript
         if self._set_index >= len(self._groups):
             raise Stop("keys", "@SET in {line}: the key script has no more keys "
                        "(manual mode would wait for the 0 key forever)")
@@ -185,8 +185,8 @@ def open_host(*, keys: str | None = None, world: str | None = None,
     (peripherals/world.py); ``pose``: the arm's start pose; ``session``: an
     ArmSession built by the caller instead; ``engine``: the Z-80 engine that
     runs the @ commands (emu.z80.cpu.ENGINES, None = the default)."""
-    from emu.arm_session import ArmSession
-    from emu.keyscript import parse_key_script
+    from emu.minimover.arm_session import ArmSession
+    from emu.minimover.keyscript import parse_key_script
 
     script = parse_key_script(keys) if keys else None
     if session is None:

@@ -39,7 +39,7 @@ import operator
 from dataclasses import dataclass, field
 from typing import Sequence
 
-from emu.errors import UserError
+from emu.common.errors import UserError
 from emu.trs80.clock import CLOCK_HZ, tstates_to_ms
 from emu.z80 import isa
 
@@ -791,60 +791,5 @@ def linear_fit(xs: Sequence[float], ys: Sequence[float]) -> tuple[float, float]:
     return mean_y - slope * mean_x, slope
 
 
-# --------------------------------------------------------------------------
-# Figures for docs/driver.md (matplotlib imported lazily; files written whole)
-# --------------------------------------------------------------------------
-
-def _save_figure(fig, path) -> None:
-    from emu.files import save_figure
-
-    save_figure(fig, path)
-
-
-def plot_step_timing(schedule: Schedule, path, title: str = "") -> None:
-    """A step timing diagram in the style of Figure 29 from the static model:
-    one row per motor that steps, base on top as in the measured diagram
-    (:func:`emu.step_analysis.plot_step_timing`, whose drawing it shares), a
-    tick at each latch write pointing the way the motor turns."""
-    from emu.step_analysis import TimingRow, draw_timing_diagram
-
-    directions = {}
-    for this_pass in (schedule.run.passes if schedule.run else []):
-        for motor, direction in enumerate(this_pass):
-            if direction:
-                directions.setdefault(motor, direction)
-    rows = []
-    for motor in sorted({e.motor for e in schedule.events}):
-        times = motor_tstates(schedule.events, motor)
-        rows.append(TimingRow(motor, [tstates_to_ms(t) for t in times],
-                              [directions.get(motor, 1)] * len(times)))
-    end_ms = tstates_to_ms(schedule.total_tstates)
-    draw_timing_diagram(rows, path, end_ms=end_ms, title=title,
-                        xlabel="ms after the first T-state of STEP (static model, "
-                               f"{CLOCK_HZ / 1e6:.5f} MHz)")
-
-
-def plot_period_vs_delay(path, delays: Sequence[int] = range(0, 201)) -> None:
-    """Pass period against D for 1..6 motors stepping, beside 1.2 + 0.03 D."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, (ax, diff) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
-    ds = list(delays)
-    ax.plot(ds, [manual_delay_ms(d) for d in ds], "k--", label="VII-A: 1.2 + 0.03 D ms")
-    diff.axhline(0.0, color="k", linestyle="--")
-    for s in range(1, MOTORS + 1):
-        periods = [step_period_ms(cont_for_delay(d), s) for d in ds]
-        label = f"{s} motor{'s' if s > 1 else ''} stepping per pass"
-        ax.plot(ds, periods, label=label)
-        diff.plot(ds, [1000.0 * (p - manual_delay_ms(d)) for p, d in zip(periods, ds)],
-                  label=label)
-    ax.set_ylabel("pass period, ms")
-    ax.legend(fontsize="small")
-    ax.grid(True, alpha=0.3)
-    diff.set_xlabel(f"D ({cont_rule_text(1)})")
-    diff.set_ylabel("period - (1.2 + 0.03 D) ms, us")
-    diff.grid(True, alpha=0.3)
-    fig.tight_layout()
-    _save_figure(fig, path)
+# The figures of the static model (Figure 29 from the schedule, the period
+# against D) are drawn by emu.minimover.step_analysis, beside the measured ones.

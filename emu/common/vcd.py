@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Iterable
 
-from emu.files import atomic_write
+from emu.common.files import atomic_write
 
 
 def tstate_to_ns(tstate: int, clock_hz: Fraction) -> int:

@@ -1,11 +1,11 @@
 """The timing experiment: VII-A's "Delay = 1.2 + 0.03 D (milliseconds)"
 measured on the original Table 17 bytes (the library side of ``mm5 timing``).
 
-Every figure is *measured*: the @STEP runner (emu/armbasic.py) runs the
+Every figure is *measured*: the @STEP runner (emu/minimover/armbasic.py) runs the
 driver on the emulated Model I, the card latches each pattern and the arm
 model records a step event with the T-state of the write strobe; a step
 period is the difference of two consecutive step events of one motor
-(:func:`emu.driver_model.step_intervals`).  Beside each measurement stands the
+(:func:`emu.minimover.driver_model.step_intervals`).  Beside each measurement stands the
 static count of docs/driver.md (T_pass = 1367 + 151 s + 26 K T-states for s
 motors stepping in the pass and K delay-loop turns), which the measurement is
 checked against, and the manual's 1.2 + 0.03 D ms.
@@ -29,7 +29,7 @@ from __future__ import annotations
 
 from typing import Callable, Sequence
 
-from emu import driver_model as dm
+from emu.minimover import driver_model as dm
 from emu.trs80.clock import CLOCK_HZ, tstates_to_ms
 from peripherals.minimover import MOTOR_COUNT, SHOULDER, TABLE_3
 
@@ -70,7 +70,7 @@ class Bench:
         self._sign = {}
 
     def call(self, counts, cont, load="none"):
-        from emu.armbasic import StepRunner
+        from emu.minimover.armbasic import StepRunner
         if load not in self._runners:
             self._runners[load] = StepRunner(self.arm_number, load_address=self.load_address,
                                              load_condition=load)
@@ -109,7 +109,7 @@ def measure_period(bench, cont: int, motors_stepping: int, steps: int) -> dict:
 def measure_all(delays: Sequence[int] = DEFAULT_DELAYS, conts: Sequence[int] = DEFAULT_CONTS,
                 steps: int = DEFAULT_STEPS, arm_number: int = 1,
                 progress: Callable[[int, int], None] | None = None) -> dict:
-    from emu.armbasic import StepRunner
+    from emu.minimover.armbasic import StepRunner
 
     total = measurement_count(delays, conts)
     done = 0

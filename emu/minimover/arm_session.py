@@ -38,13 +38,13 @@ from typing import Sequence
 
 import numpy as np
 
-from emu import armbasic as ab
-from emu import driver_model as dm
-from emu.errors import BudgetExceeded, UserError
+from emu.minimover import armbasic as ab
+from emu.minimover.armbasic import BLOCK, Placement, placement  # noqa: F401 - the session's API
+from emu.minimover import driver_model as dm
+from emu.common.errors import BudgetExceeded, UserError
 from emu.trs80.clock import CLOCK_HZ
 from emu.trs80.model1 import HALT_OPCODE
 
-BLOCK = 0x100
 #: ARMBASIC's jump table, offsets from its base (asm/armbasic.asm).
 ENTRIES = {"STEP": 0, "CLOSE": 3, "SET": 6, "RESET": 9, "READ": 12, "ARM": 15, "STEPC": 18}
 #: The optional <D> of @CLOSE and @SET when it is omitted (our choice; VII-B/C
@@ -64,42 +64,6 @@ ABORT_NONE, ABORT_BREAK, ABORT_BAD_ARM = 0, 1, 2
 
 def _seconds_to_tstates(seconds: float) -> int:
     return int(round(seconds * CLOCK_HZ))
-
-
-@dataclass
-class Placement:
-    """Where VII-G's rule puts the driver and ARMBASIC."""
-    ram_end: int          # first address past RAM
-    top: int              # MEMORY SIZE rounded down to a block (ARMBASIC ends here)
-    driver: int           # Table 17's STEP (a block boundary)
-    armbasic: int         # ARMBASIC's jump table (a block boundary)
-
-    @property
-    def blocks(self) -> int:
-        return (self.top - self.armbasic) // BLOCK
-
-
-def placement(ram_end: int, armbasic_length: int, memory_size: int | None = None) -> Placement:
-    """VII-G: the driver in the highest 256-byte block below MEMORY SIZE,
-    ARMBASIC in as many blocks as it needs below that."""
-    from emu.trs80.memory_map import RAM_START
-
-    if memory_size is None:
-        memory_size = ram_end
-    if isinstance(memory_size, bool) or not isinstance(memory_size, int):
-        raise UserError(f"--memory-size {memory_size!r}: not an address")
-    if memory_size > ram_end:
-        raise UserError(f"--memory-size {memory_size}: above the top of RAM "
-                        f"({ram_end} = {ram_end:04X}H)")
-    top = memory_size & ~(BLOCK - 1)
-    driver_length = dm.CODE_LENGTH + dm.DATA_LENGTH
-    driver = top - BLOCK * -(-driver_length // BLOCK)
-    base = driver - BLOCK * -(-armbasic_length // BLOCK)
-    if base < RAM_START:
-        raise UserError(f"--memory-size {memory_size}: ARMBASIC and the driver need "
-                        f"{top - base} bytes below {top:04X}H, and RAM starts at "
-                        f"{RAM_START:04X}H")
-    return Placement(ram_end, top, driver, base)
 
 
 @dataclass
@@ -361,8 +325,8 @@ class ArmSession:
         adds J1..J6 to the registers, sends J6 + J3 as the hand's count and
         jumps to Table 17's STEP.  ``cont`` given: CONT is written directly and
         the STEPC entry skips the D -> CONT step.  Returns the driver call as a
-        :class:`emu.armbasic.StepCall` whose times start at STEP's first
-        T-state (identical to :class:`emu.armbasic.StepRunner`'s); the whole
+        :class:`emu.minimover.armbasic.StepCall` whose times start at STEP's first
+        T-state (identical to :class:`emu.minimover.armbasic.StepRunner`'s); the whole
         command (ARMBASIC's part too) is in ``self.commands``.
         """
         if len(joints) == 1 and isinstance(joints[0], (list, tuple)):
@@ -394,7 +358,7 @@ class ArmSession:
         start, end, step_start = self._run(entry, budget, mark=self.step_address)
         if mem[self.driver.symbols["CONT"]] | mem[self.driver.symbols["CONT"] + 1] << 8 \
                 != cont_word:
-            raise UserError("ARMBASIC's GETCNT disagrees with emu.driver_model."
+            raise UserError("ARMBASIC's GETCNT disagrees with emu.minimover.driver_model."
                             "cont_for_delay")                           # pragma: no cover
         events = arm.step_events[events_before:].copy() if arm is not None else \
             np.zeros(0, dtype=_event_dtype())
@@ -432,7 +396,7 @@ class ArmSession:
     def set(self, delay: int | None = None, keys=None, *,
             budget_tstates: int | None = None) -> CommandResult:
         """``@SET D`` (VII-C): manual mode on the scripted keyboard (see
-        :mod:`emu.keyscript`; times from the command's start) until the 0 key.
+        :mod:`emu.minimover.keyscript`; times from the command's start) until the 0 key.
         The budget defaults to the script's last release + 2 s; a script
         that never presses 0 ends there with :class:`CommandBudgetExceeded`."""
         delay = DEFAULT_DELAY if delay is None else delay
@@ -441,7 +405,7 @@ class ArmSession:
         if budget_tstates is None:
             budget_tstates = self.budget_tstates
         if budget_tstates is None:
-            from emu.keyscript import ms_to_tstates
+            from emu.minimover.keyscript import ms_to_tstates
             budget_tstates = (ms_to_tstates(script.end_ms if script else 0)
                               + _seconds_to_tstates(SET_GRACE_SECONDS))
         return self._command(f"@SET {delay}", "SET", budget_tstates, d=delay, cont=cont,
@@ -473,7 +437,7 @@ class ArmSession:
 
     # -- keyboard -------------------------------------------------------------------------
     def _script(self, keys):
-        from emu.keyscript import KeyScript, parse_key_script
+        from emu.minimover.keyscript import KeyScript, parse_key_script
         if keys is None or isinstance(keys, KeyScript):
             return keys
         return parse_key_script(keys)
@@ -491,7 +455,7 @@ class ArmSession:
 
     def _command(self, text: str, entry: str, budget: int, *, d=None, cont=None,
                  script=None) -> CommandResult:
-        from emu.keyscript import schedule_key_script
+        from emu.minimover.keyscript import schedule_key_script
 
         if d is not None:
             self._write_params(d=d)

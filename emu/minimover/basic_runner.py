@@ -1,6 +1,6 @@
 """Running a BASIC program file on the emulated arm: what ``mm5 basic`` does.
 
-:func:`run_file` loads the program, builds the arm host (:func:`emu.basic.arm.open_host`)
+:func:`run_file` loads the program, builds the arm host (:func:`emu.minimover.basic_arm.open_host`)
 with the key script and T-state budget, runs it with the scripted INPUT lines
 and returns a :class:`BasicRun` with the printed text, why it stopped, every @
 command with its emulated time, and the final state.  :func:`repl` is the
@@ -13,9 +13,9 @@ import os
 import sys
 from dataclasses import dataclass
 
-from emu.basic.arm import open_host
+from emu.minimover.basic_arm import open_host
 from emu.basic.interpreter import Interpreter, RunResult
-from emu.errors import UserError
+from emu.common.errors import UserError
 from emu.trs80.clock import CLOCK_HZ
 
 #: default budget: one minute of emulated @ command time

@@ -1,10 +1,10 @@
 """What a run of @STEP calls did, as numbers, a character diagram and a plot.
 
 The library side of ``mm5 step``: the command parses its arguments, runs
-:class:`emu.armbasic.StepRunner` and renders what these functions compute.
+:class:`emu.minimover.armbasic.StepRunner` and renders what these functions compute.
 Every figure comes from the runner's records (the card's latch writes and the
 arm's step events, stamped with the T-state of the write strobe) or from the
-static model (:mod:`emu.driver_model`): nothing here is pasted text.
+static model (:mod:`emu.minimover.driver_model`): nothing here is pasted text.
 
 * :func:`expected_tstates` -- the T-states a list of @STEP statements will
   take, from the static model, before anything runs (budgets, the warning
@@ -14,7 +14,8 @@ static model (:mod:`emu.driver_model`): nothing here is pasted text.
 * :func:`step_report` -- everything as a JSON-serialisable dict;
 * :func:`plot_step_timing` -- Figure 29 as a PNG (matplotlib, the ``plot``
   extra), drawn by :func:`draw_timing_diagram`, which the static model's
-  figure (:func:`emu.driver_model.plot_step_timing`) shares.
+  figure (:func:`plot_schedule_timing`) shares;
+* :func:`plot_period_vs_delay` -- the static model's pass period against D.
 """
 
 from __future__ import annotations
@@ -22,8 +23,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Sequence
 
-from emu import driver_model as dm
-from emu.errors import UserError
+from emu.minimover import driver_model as dm
+from emu.common.errors import UserError
+from emu.common.files import save_figure
 from emu.trs80.clock import CLOCK_HZ, tstates_to_ms
 from peripherals.minimover import JOINT_NAMES, MOTOR_IDENTIFIERS, MOTOR_NAMES
 
@@ -39,7 +41,7 @@ def expected_tstates(del_words: Sequence[int], cont: int) -> int:
     steps steps in exactly |n| of the M passes, XI-B), plus the prepare path
     and the final RET Z.  Exact unless a TABP look-up crosses a page (1 T less
     per such step: never at the default load address; see
-    :func:`emu.driver_model.latch_schedule` for the exact schedule)."""
+    :func:`emu.minimover.driver_model.latch_schedule` for the exact schedule)."""
     from types import SimpleNamespace
 
     words = [int(n) & 0xFFFF for n in del_words]
@@ -228,7 +230,6 @@ def draw_timing_diagram(rows: Sequence[TimingRow], path, *, end_ms: float, title
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from emu.files import save_figure
 
     count = max(1, len(rows))
     fig, ax = plt.subplots(figsize=(10.5, 1.5 + 0.6 * count), layout="constrained")
@@ -286,3 +287,56 @@ def plot_step_timing(calls, path, title: str = "", origin_name: str = "STEP") ->
         + "; ".join(c.command for c in calls),
         xlabel=f"ms after the first T-state of {origin_name} (emulated Model I, {CLOCK_HZ / 1e6:.5f} MHz)",
         dividers_ms=[tstates_to_ms(c.start_tstate - origin) for c in calls[1:]])
+
+
+# --------------------------------------------------------------------------
+# The static model's figures for docs/driver.md (matplotlib imported lazily:
+# start-up cost of every command that never plots)
+# --------------------------------------------------------------------------
+
+def plot_schedule_timing(schedule: "dm.Schedule", path, title: str = "") -> None:
+    """A step timing diagram in the style of Figure 29 from the static model:
+    one row per motor that steps, base on top as in the measured diagram
+    (:func:`plot_step_timing`, whose drawing it shares), a tick at each latch
+    write pointing the way the motor turns."""
+    directions = {}
+    for this_pass in (schedule.run.passes if schedule.run else []):
+        for motor, direction in enumerate(this_pass):
+            if direction:
+                directions.setdefault(motor, direction)
+    rows = []
+    for motor in sorted({e.motor for e in schedule.events}):
+        times = dm.motor_tstates(schedule.events, motor)
+        rows.append(TimingRow(motor, [tstates_to_ms(t) for t in times],
+                              [directions.get(motor, 1)] * len(times)))
+    end_ms = tstates_to_ms(schedule.total_tstates)
+    draw_timing_diagram(rows, path, end_ms=end_ms, title=title,
+                        xlabel="ms after the first T-state of STEP (static model, "
+                               f"{CLOCK_HZ / 1e6:.5f} MHz)")
+
+
+def plot_period_vs_delay(path, delays: Sequence[int] = range(0, 201)) -> None:
+    """Pass period against D for 1..6 motors stepping, beside 1.2 + 0.03 D."""
+    require_matplotlib()
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax, diff) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    ds = list(delays)
+    ax.plot(ds, [dm.manual_delay_ms(d) for d in ds], "k--", label="VII-A: 1.2 + 0.03 D ms")
+    diff.axhline(0.0, color="k", linestyle="--")
+    for s in range(1, dm.MOTORS + 1):
+        periods = [dm.step_period_ms(dm.cont_for_delay(d), s) for d in ds]
+        label = f"{s} motor{'s' if s > 1 else ''} stepping per pass"
+        ax.plot(ds, periods, label=label)
+        diff.plot(ds, [1000.0 * (p - dm.manual_delay_ms(d)) for p, d in zip(periods, ds)],
+                  label=label)
+    ax.set_ylabel("pass period, ms")
+    ax.legend(fontsize="small")
+    ax.grid(True, alpha=0.3)
+    diff.set_xlabel(f"D ({cont_rule_text(1)})")
+    diff.set_ylabel("period - (1.2 + 0.03 D) ms, us")
+    diff.grid(True, alpha=0.3)
+    fig.tight_layout()
+    save_figure(fig, path)

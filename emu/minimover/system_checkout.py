@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from emu.keyscript import ms_to_tstates
+from emu.minimover.keyscript import ms_to_tstates
 from peripherals import kinematics as kin
 
 HOLD_MS = 250           # each key held this long
@@ -83,7 +83,7 @@ def _window_change(events, arm, t0: int, t1: int) -> dict:
 
 def run_system_checkout(arm: int = 1, *, delay: int = 50, grip_fault: str | None = None,
                         world=None) -> SystemCheckout:
-    from emu.arm_session import ArmSession
+    from emu.minimover.arm_session import ArmSession
 
     session = ArmSession(arms=(arm,), grip_switch_fault=grip_fault, world=world)
     steps: list[SystemStep] = []

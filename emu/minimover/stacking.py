@@ -9,7 +9,7 @@ peripherals/kinematics.py, and the hand frame of peripherals/world.py), the
 world (the boxes), the trainer's positions (the six position registers at
 each), the key script that teaches them with @SET 200 (`mm5 basic --keys`'s
 format) and the INPUT lines.  Nothing here is typed by hand but the layout's
-few dimensions below; ``python -m emu.basic.stacking`` writes the files
+few dimensions below; ``python -m emu.minimover.stacking`` writes the files
 examples/table14_stack.* (docs/programs.md).
 
 *Our lesson, not the manual's* (the manual prints no positions).  The layout:
@@ -108,7 +108,7 @@ def _start_text(x: float, y: float, z: float, opening: float) -> str:
 
 
 def _start_pose(text: str):
-    from emu.basic.runner import parse_start
+    from emu.minimover.basic_runner import parse_start
     return parse_start(text)
 
 
@@ -240,7 +240,7 @@ def set_periods() -> dict[str, int]:
     global _PERIODS
     if _PERIODS is not None:
         return _PERIODS
-    from emu.arm_session import ArmSession
+    from emu.minimover.arm_session import ArmSession
     from peripherals.world import World
     session = ArmSession(world=World(table=False))
     out = {}
@@ -257,7 +257,7 @@ def set_periods() -> dict[str, int]:
 
 
 def _ms(tstates) -> Fraction:
-    from emu.keyscript import TSTATES_PER_MS
+    from emu.minimover.keyscript import TSTATES_PER_MS
     return Fraction(tstates) / TSTATES_PER_MS
 
 
@@ -300,7 +300,7 @@ def write_files(directory, boxes: int = 10, stem: str = "table14_stack") -> list
     """Write STEM_world.json, STEM.keys and STEM.inputs into ``directory``
     (the start pose is :attr:`Plan.start`, given to ``--start``)."""
     from pathlib import Path
-    from emu.files import write_bytes
+    from emu.common.files import write_bytes
     p = plan(boxes)
     d = Path(directory)
     files = {f"{stem}_world.json": p.world_json(), f"{stem}.keys": p.keys + "\n",

@@ -33,7 +33,7 @@ import re
 from dataclasses import dataclass
 from fractions import Fraction
 
-from emu.errors import UserError
+from emu.common.errors import UserError
 from emu.trs80.clock import CRYSTAL_HZ
 from emu.trs80.keyboard import key_position
 

@@ -12,3 +12,7 @@ class UserError(Exception):
 
 class BudgetExceeded(UserError):
     """A run spent its T-state budget without reaching its end condition."""
+
+
+#: Exit status of a run stopped by Ctrl-C (128 + SIGINT, as the shells report it).
+INTERRUPTED = 130

@@ -1,0 +1,178 @@
+"""Instruction traces and the register views every face shares.
+
+:func:`trace_records` steps a machine (anything with the machine protocol of
+:mod:`emu.machine`) one instruction at a time and yields JSON-ready records;
+:func:`trace_lines` renders them in ``mm5 trace``'s columns.  ``mm5 trace``,
+``mm5 step --trace`` (emu.minimover.steptrace), ``mm5 run``'s stops and the
+monitor all format registers and flags with the functions here, so the
+columns agree by construction.
+"""
+
+from __future__ import annotations
+
+import json
+
+from emu.trs80.video import framed
+from emu.z80.cycles import format_states
+from emu.z80.disasm import disassemble_one
+
+REGISTER_PAIRS = (("AF", "a", "f"), ("BC", "b", "c"), ("DE", "d", "e"), ("HL", "h", "l"))
+WORD_REGISTERS = (("IX", "ix"), ("IY", "iy"), ("SP", "sp"), ("PC", "pc"), ("WZ", "wz"))
+SHADOW_REGISTERS = (("AF'", "af_"), ("BC'", "bc_"), ("DE'", "de_"), ("HL'", "hl_"))
+FLAG_NAMES = "SZ5H3PNC"   # F bit 7 .. bit 0 (bits 5 and 3 are the undocumented copies)
+
+
+def flag_text(f: int) -> str:
+    return "".join(name if f & (0x80 >> i) else "-" for i, name in enumerate(FLAG_NAMES))
+
+
+def register_lines(state: dict) -> list[str]:
+    pairs = " ".join(f"{label}={state[hi] << 8 | state[lo]:04X}" for label, hi, lo in REGISTER_PAIRS)
+    words = " ".join(f"{label}={state[field]:04X}" for label, field in WORD_REGISTERS)
+    shadows = " ".join(f"{label}={state[field]:04X}" for label, field in SHADOW_REGISTERS)
+    misc = (f"I={state['i']:02X} R={state['r']:02X} IM={state['im']} IFF1={state['iff1']} "
+            f"IFF2={state['iff2']} flags={flag_text(state['f'])}")
+    return [pairs + " " + words, shadows + " " + misc]
+
+
+def where_text(source, address: int) -> str:
+    label = source.describe(address)
+    return f"{address:04X}H" + (f" ({label})" if label else "")
+
+
+def screen_lines(machine) -> list[str]:
+    """--screen: the Model I's screen at the end of a run, framed."""
+    return ["video screen (3C00H-3FFFH):"] + framed(machine.render_screen())
+
+
+def header() -> str:
+    return (f"{'T-state':>10}  {'PC':4}  {'bytes':<8}  {'instruction':<20} {'took':>4}  "
+            "AF   BC   DE   HL   IX   IY   SP   flags     I/O")
+
+
+def io_text(record: dict) -> str:
+    return " ".join(
+        f"{'OUT' if io['dir'] == 'w' else 'IN'} {io['port']:02X}H{'<-' if io['dir'] == 'w' else '->'}"
+        f"{io['value']:02X}H@+{io['tstate'] - record['tstate']}" for io in record["io"])
+
+
+def record_line(record: dict) -> str:
+    state = record["registers"]
+    af = state["a"] << 8 | state["f"]
+    bc = state["b"] << 8 | state["c"]
+    de = state["d"] << 8 | state["e"]
+    hl = state["h"] << 8 | state["l"]
+    return (f"{record['tstate']:>10}  {record['pc']:04X}  {record['bytes']:<8}  "
+            f"{record['instruction']:<20} {record['took']:>4}  {af:04X} {bc:04X} {de:04X} "
+            f"{hl:04X} {state['ix']:04X} {state['iy']:04X} {state['sp']:04X} "
+            f"{flag_text(state['f'])}  {io_text(record)}").rstrip()
+
+
+class LastStep:
+    """A cycle-engine sink keeping the last step's bus states (for --cycles)
+    and passing every step on (to a --vcd recorder)."""
+
+    def __init__(self, then=None) -> None:
+        self.then = then
+        self.start, self.states = 0, []
+
+    def __call__(self, start, states) -> None:
+        self.start, self.states = start, states
+        if self.then is not None:
+            self.then(start, states)
+
+
+def trace_records(machine, max_instructions: int, max_tstates: int, source=None,
+                  breaks=(), until: int | None = None, interrupted=lambda: False,
+                  cycles: LastStep | None = None):
+    """Step ``machine`` and yield what happened, as JSON-ready dicts:
+    ``{"label": NAME}`` before an instruction at a labelled address (with
+    symbols), ``{"break": PC, "tstate": T, "registers": {...}}`` where PC
+    reaches a --break address, one ``{"tstate", "pc", "bytes",
+    "instruction", "took", "registers", "io"}`` per instruction, and last
+    ``{"end": REASON, "tstates": T spent, "pc": PC, ...}`` with REASON 'halt',
+    'until', 'budget' (T-states), 'instructions' or 'stopped'."""
+    cpu = machine.cpu
+    memory = machine.bus.memory
+    breaks = set(breaks)
+    start = cpu.tstates
+    machine.record_io(True)
+    executed = 0
+    while True:
+        pc = cpu.get_state()["pc"]
+        spent = cpu.tstates - start
+        if interrupted():
+            yield {"end": "stopped", "tstates": spent, "pc": pc}
+            return
+        if until is not None and pc == until and executed:
+            yield {"end": "until", "tstates": spent, "pc": pc}
+            return
+        if spent >= max_tstates:
+            yield {"end": "budget", "tstates": spent, "pc": pc, "budget": max_tstates}
+            return
+        if executed >= max_instructions:
+            yield {"end": "instructions", "tstates": spent, "pc": pc,
+                   "budget": max_instructions}
+            return
+        if source is not None and source.label_at(pc):
+            yield {"label": source.label_at(pc), "pc": pc}
+        if pc in breaks:
+            yield {"break": pc, "tstate": cpu.tstates, "registers": cpu.get_state()}
+        before = cpu.tstates
+        decoded = disassemble_one(memory, pc)
+        taken = machine.step()
+        executed += 1
+        state = cpu.get_state()
+        io = [{"dir": e.direction, "port": e.port, "value": e.value, "tstate": e.tstate}
+              for e in machine.take_io_events()]
+        record = {"tstate": before, "pc": pc, "bytes": decoded.data.hex().upper(),
+                  "instruction": decoded.text, "took": taken, "registers": state, "io": io}
+        if cycles is not None:
+            record["cycles"] = [list(entry) for entry in cycles.states]
+        yield record
+        if state["halted"]:
+            spent = cpu.tstates - start
+            late = spent > max_tstates
+            yield {"end": "budget" if late else "halt", "tstates": spent, "pc": pc,
+                   "budget": max_tstates, "late_halt": late}
+            return
+
+
+def trace_lines(records, source=None, as_json: bool = False):
+    """Render trace_records as text lines (or JSON lines)."""
+    if as_json:
+        for record in records:
+            yield json.dumps(record, separators=(",", ":"))
+        return
+    yield header()
+    for record in records:
+        if "label" in record:
+            yield f"{record['label']}:"
+        elif "break" in record:
+            where = where_text(source, record["break"]) if source else \
+                f"{record['break']:04X}H"
+            yield f"-- break at {where}, T={record['tstate']}"
+            for line in register_lines(record["registers"]):
+                yield "   " + line
+        elif "end" in record:
+            yield end_line(record, source)
+        else:
+            yield record_line(record)
+            if "cycles" in record:
+                yield from format_states(record["tstate"], record["cycles"])
+
+
+def end_line(record: dict, source) -> str:
+    end, spent, pc = record["end"], record["tstates"], record["pc"]
+    if end == "halt":
+        return f"-- HALT at {pc:04X}H after {spent} T-states"
+    if end == "until":
+        where = where_text(source, pc) if source else f"{pc:04X}H"
+        return f"-- --until {where} reached after {spent} T-states"
+    if end == "budget" and record.get("late_halt"):
+        return f"-- HALT at {pc:04X}H after {spent} T-states: past the budget of {record['budget']}"
+    if end == "budget":
+        return f"-- T-state budget of {record['budget']} spent ({spent} T-states)"
+    if end == "instructions":
+        return f"-- stopped after {record['budget']} instructions ({spent} T-states)"
+    return f"-- interrupted at {pc:04X}H after {spent} T-states"
