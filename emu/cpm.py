@@ -38,6 +38,12 @@ from pathlib import Path
 from typing import Iterable, Sequence, TextIO
 
 from emu.common.errors import BudgetExceeded, UserError
+from emu.z80.cpu import Z80
+import io
+from functools import partial
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
+from emu.machine import BareMachine
 
 TPA_START = 0x0100          # CP/M programs load and start here
 BDOS_CALL = 0x0005          # programs CALL 5 for BDOS services
@@ -90,7 +96,6 @@ def load_com(path: str | Path) -> bytes:
 
 
 def _default_cpu_class():
-    from emu.z80.cpu import Z80
     return Z80
 
 
@@ -98,7 +103,6 @@ class CpmHarness:
     """One CP/M program on a FlatBus and a CPU; :meth:`run` runs it to its end."""
 
     def __init__(self, program: bytes, out: TextIO | None = None, cpu_class=None):
-        from emu.machine import BareMachine
 
         if not 0 < len(program) <= MAX_PROGRAM_SIZE:
             raise UserError(f"program of {len(program)} bytes does not fit the TPA "
@@ -346,10 +350,7 @@ def run_zex_test(program: bytes, index: int, engine: str | None = None,
     """ZEX test ``index`` alone (the table rewritten to hold just it), from a
     fresh machine: every ZEX test starts from its own state vector and CRC
     (zexdoc.z80, ``stt``), so it prints the same line as in the whole run."""
-    import io
-    from functools import partial
 
-    from emu.z80.cpu import Z80
 
     out = io.StringIO()
     harness = CpmHarness(program, out, partial(Z80, engine=engine))
@@ -389,8 +390,6 @@ def run_zex_tests_in_parallel(program: bytes, indices: Sequence[int] | None = No
     has ``max_tstates`` of its own.  The emulation is the same as a whole run's
     (one test per fresh harness, see :func:`run_zex_test`); only the host runs
     several at once."""
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
 
     count = len(zex_tests(program))
     if count == 0:

@@ -54,6 +54,9 @@ from typing import Iterable, Mapping
 from emu.common.errors import UserError
 from emu.machine import NO_LIMIT, NO_SP_LIMIT
 from emu.common.numbers import parse_int
+from emu.z80.disasm import disassemble_one
+import signal
+import threading
 
 BREAKPOINT_KINDS = ("exec", "read", "write", "in", "out", "tstate", "count")
 #: Why a run stopped.
@@ -554,7 +557,6 @@ class Debugger:
         """Where ``address`` (default PC) is: address, label (``LABEL`` or
         ``LABEL+n``), the listing's line number and source text, and the
         instruction there disassembled."""
-        from emu.z80.disasm import disassemble_one
 
         if address is None:
             address = self.cpu.get_state()["pc"]
@@ -572,7 +574,6 @@ class Debugger:
         line_no, source, and current (it is PC).  Instructions before the
         address are found from the listing's line starts when there are any,
         else by decoding forward from up to 16 bytes back."""
-        from emu.z80.disasm import disassemble_one
 
         memory = self.machine.bus.memory
         pc = self.cpu.get_state()["pc"]
@@ -600,7 +601,6 @@ class Debugger:
                 "current": decoded.addr == pc}
 
     def _starts_before(self, address: int, count: int) -> list[int]:
-        from emu.z80.disasm import disassemble_one
 
         if count <= 0:
             return []
@@ -831,15 +831,12 @@ class interrupt_on_sigint:
         self.target.request_stop()
 
     def __enter__(self):
-        import signal
-        import threading
 
         if threading.current_thread() is threading.main_thread():
             self._previous = signal.signal(signal.SIGINT, self._handler)
         return self
 
     def __exit__(self, *exc) -> None:
-        import signal
 
         if self._previous is not None:
             signal.signal(signal.SIGINT, self._previous)

@@ -10,23 +10,22 @@
   (``mm5 step 50 21 3 --plot``);
 * timing_period_vs_delay.png -- the measured periods of ``mm5 timing --plot``.
 
-Every figure is written whole (emu.common.files.save_figure).
+Every figure is written whole (emu.minimover.step_analysis.save_figure).
 """
 
 from __future__ import annotations
 
 import sys
 from pathlib import Path
+from emu.minimover import driver_model as dm
+from emu.minimover import step_analysis as sa
+from emu.minimover.armbasic import StepRunner
+from emu.minimover.timing_experiment import measure_all
 
 FIGURES = Path(__file__).resolve().parent.parent / "docs" / "figures"
 
 
 def make_figures(folder: Path = FIGURES) -> list[Path]:
-    from emu.minimover import driver_model as dm
-    from emu.minimover import step_analysis as sa
-    from emu.minimover.armbasic import StepRunner
-    from emu.commands import timing
-    from emu.minimover.timing_experiment import measure_all
 
     folder = Path(folder)
     written = []
@@ -44,7 +43,7 @@ def make_figures(folder: Path = FIGURES) -> list[Path]:
     sa.plot_step_timing([runner.step(50, 21, 3)], path)
     written.append(path)
     path = folder / "timing_period_vs_delay.png"
-    timing.plot(measure_all(), path)
+    sa.plot_measured_period_vs_delay(measure_all(), path)
     written.append(path)
     return written
 

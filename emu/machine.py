@@ -49,7 +49,9 @@ from typing import Iterable, NamedTuple
 
 from emu.common.errors import BudgetExceeded, UserError
 from emu.z80 import isa
+from emu.scheduler import EventScheduler
 from emu.z80.bus import MEMORY_SIZE, FlatBus
+from emu.z80.cpu import Z80
 
 HALT_OPCODE = 0x76
 #: HALT's own T-states: its M1 in the instruction spec (SingleStepTests 76: 4 cycles).
@@ -283,10 +285,8 @@ class BareMachine(Machine):
 
     def __init__(self, blocks: Iterable[tuple[int, bytes]] = (), entry: int | None = None,
                  sp: int | None = None, io_read=None, cpu_class=None) -> None:
-        from emu.scheduler import EventScheduler
-
         if cpu_class is None:
-            from emu.z80.cpu import Z80 as cpu_class
+            cpu_class = Z80
         self.bus = FlatBus(io_read)
         self.memory = self.bus        # as Model1.memory: the Bus (memory.memory is the 64K)
         self.cpu = cpu_class(self.bus)

@@ -106,7 +106,8 @@ import numpy as np
 
 from peripherals import kinematics as kin
 from peripherals import run_record
-from peripherals.run_record import EVENT_DTYPE, LATCH_DTYPE, MOTOR_NAMES
+from peripherals.minimover import MOTOR_IDENTIFIERS
+from peripherals.run_record import EVENT_DTYPE, LATCH_DTYPE
 from peripherals.stepper import (HALF_STEPS_PER_STATE_CYCLE, INDETERMINATE_DISTANCE,
                                  PHASE_SEQUENCE, STATE_INDEX, WINDINGS_FREE,  # noqa: F401 (re-exported)
                                  is_gated_mask, state_distance)
@@ -121,6 +122,7 @@ CLOCK_HZ_EXACT = Fraction(CRYSTAL_HZ, 6)
 # the one set in peripherals/minimover.py.
 from peripherals.minimover import (BASE, ELBOW, HAND, MOTOR_COUNT,  # noqa: E402,F401
                                    NO_SLIP_RATES, SHOULDER, WRIST_LEFT, WRIST_RIGHT)
+from peripherals.world import World
 
 # See the module docstring: hand-motor steps of grip cable per elbow step.
 ELBOW_TO_HAND_COUPLING = 1
@@ -281,7 +283,6 @@ class MiniMoverArm:
         self._hand_start_steps = pose.hand_opening_in * kin.HAND_STEPS_PER_INCH
         self._fixed_object_steps = self.object_width_in * kin.HAND_STEPS_PER_INCH
         # The table top (Z = 0) and any boxes (peripherals/world.py).
-        from peripherals.world import World
         self.world = World() if world is None else world
         self._object_cache = None
         # reference=True: ask the world every question at every half-step
@@ -433,7 +434,7 @@ class MiniMoverArm:
         if not isinstance(motor, (int, np.integer)) or not 0 <= motor < MOTOR_COUNT:
             raise ValueError(f"back_drive: motor must be 0..5, not {motor!r}")
         if self._energised[motor] != WINDINGS_FREE:
-            raise ValueError(f"back_drive: motor {motor} ({MOTOR_NAMES[motor]}) is "
+            raise ValueError(f"back_drive: motor {motor} ({MOTOR_IDENTIFIERS[motor]}) is "
                              "energised and holds its position; free it first")
         self._check_time(tstate)
         if not isinstance(half_steps, (int, np.integer)):
@@ -515,7 +516,7 @@ class MiniMoverArm:
         return tip.to_mm() if mm else tip
 
     def motor_summary(self) -> list[dict]:
-        return [{"motor": m, "name": MOTOR_NAMES[m], "position": self._pos[m],
+        return [{"motor": m, "name": MOTOR_IDENTIFIERS[m], "position": self._pos[m],
                  "steps_made": self.steps_made[m], "slipped": self.slipped_steps[m],
                  "stalled": self.stalled_steps[m],
                  "indeterminate": self.indeterminate_events[m]}
@@ -574,7 +575,7 @@ class MiniMoverArm:
              out["indeterminate"], out["manual"]) = raw[:, :10].T
             out["direction"] = np.where(out["indeterminate"], 0, np.sign(out["requested"]))
             pos = raw[:, 10:16]
-            for m, name in enumerate(MOTOR_NAMES):
+            for m, name in enumerate(MOTOR_IDENTIFIERS):
                 out["pos_" + name] = pos[:, m]
             thetas = [self._theta0[j] + self._deg_per_step[j] * pos[:, j] for j in range(5)]
             for j in range(5):

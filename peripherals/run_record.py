@@ -23,9 +23,12 @@ import numpy as np
 from emu.common.files import atomic_write
 
 from peripherals.minimover import MOTOR_IDENTIFIERS
+from emu.common.vcd import Signal
+from emu.common.vcd import write_vcd as write
+from emu.common.vcd import read_vcd as read
 
 #: The motors as identifiers (CSV columns, VCD wires): peripherals/minimover.py.
-MOTOR_NAMES = MOTOR_IDENTIFIERS
+
 
 # One row per step event.  ``pattern`` is the winding mask the write set;
 # ``requested`` the signed half-steps from the rotor's state to it (4 = the
@@ -127,13 +130,12 @@ def vcd_signals(latch_writes: Iterable[tuple[int, int, int]], initial: Sequence[
     (``base_latch``: the energised mask, bit 0 = phi1, so PulseView and
     GTKWave show the Table 16 patterns as numbers), and a marker
     (``base_step``, an event) at every step event of ``step_events``."""
-    from emu.common.vcd import Signal
 
     windings = [[Signal(f"{m}_{w}", initial=(initial[k] >> bit) & 1)
-                 for bit, w in enumerate(WINDING_NAMES)] for k, m in enumerate(MOTOR_NAMES)]
+                 for bit, w in enumerate(WINDING_NAMES)] for k, m in enumerate(MOTOR_IDENTIFIERS)]
     latches = [Signal(f"{m}_latch", width=4, kind="reg", initial=initial[k] & 0x0F)
-               for k, m in enumerate(MOTOR_NAMES)]
-    markers = [Signal(f"{m}_step", kind="event", initial=None) for m in MOTOR_NAMES]
+               for k, m in enumerate(MOTOR_IDENTIFIERS)]
+    markers = [Signal(f"{m}_step", kind="event", initial=None) for m in MOTOR_IDENTIFIERS]
     last = None
     for tstate, motor, energised in latch_writes:
         if last is not None and tstate < last:
@@ -161,7 +163,6 @@ def write_vcd(path, latch_writes: Iterable[tuple[int, int, int]], clock_hz: Frac
     last change adds no time (emu/common/vcd.py).  ``extra_signals`` (e.g. the bus
     pins of emu/z80/vcd.py) go into the same file.
     """
-    from emu.common.vcd import write_vcd as write
 
     signals = vcd_signals(latch_writes, initial, step_events) + list(extra_signals)
     write(path, signals, clock_hz, version="MiniMover-5 emulator arm model (peripherals.arm)",
@@ -170,6 +171,5 @@ def write_vcd(path, latch_writes: Iterable[tuple[int, int, int]], clock_hz: Frac
 
 def read_vcd(path) -> dict:
     """Parse a VCD written by :func:`write_vcd` (emu.common.vcd.read_vcd)."""
-    from emu.common.vcd import read_vcd as read
 
     return read(path)

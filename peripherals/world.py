@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 from typing import NamedTuple, Sequence
 
 from emu.common.errors import UserError
+import tomllib
 
 _EPS = 1e-9
 #: How close (in) a box must sit on what is below it to count as resting.
@@ -411,7 +412,6 @@ def load_world_file(path: str) -> World:
         raise UserError(f"--world {path}: cannot read: {exc.strerror or exc}") from None
     try:
         if path.lower().endswith(".toml"):
-            import tomllib
             data = tomllib.loads(raw.decode("utf-8"))
         else:
             data = json.loads(raw.decode("utf-8"))

@@ -15,9 +15,8 @@ pytest.importorskip("matplotlib")   # the plot extra (third-party), not our code
 @pytest.fixture
 def captured(monkeypatch):
     """The figure draw_timing_diagram would save, kept open for inspection."""
-    import emu.common.files
     figures = []
-    monkeypatch.setattr(emu.common.files, "save_figure", lambda fig, path, dpi=110: figures.append(fig))
+    monkeypatch.setattr(sa, "save_figure", lambda fig, path, dpi=110: figures.append(fig))
     yield figures
     import matplotlib.pyplot as plt
     for fig in figures:

@@ -56,6 +56,7 @@ from tools.expressions import (  # noqa: E402
     IDENT_CHARS, IDENT_START, Value, parse_number, string_end,
 )
 from tools.expressions import is_af_quote as _is_af_quote  # noqa: E402
+from tools.compare import compare_images
 
 ADDRESS_SPACE = 0x10000
 MAX_LISTING_BYTES_PER_ROW = 4
@@ -1541,7 +1542,6 @@ def run_cli(args) -> int:
     writes = args.output is not None or bool(args.listing) or bool(args.symbols)
     identical = True
     if args.compare is not None:
-        from tools.compare import compare_images
 
         binary = read_limited(args.compare, 1 << 20)
         result = compare_images(program.flat_image(start), binary, start, program.source_line_at)

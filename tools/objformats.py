@@ -9,6 +9,8 @@ runs to load, in address order.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from emu.common.errors import UserError
+from emu.trs80.cmdfile import parse_cmd
 
 CMD_LOAD = 0x01       # 01 len addrLo addrHi data...  (len = data length + 2, mod 256)
 CMD_TRANSFER = 0x02   # 02 02 lo hi: the entry address; ends the load
@@ -236,8 +238,6 @@ def load_image(path: str, fmt: str = "auto", org: int | None = None,
     /CMD file, the format detected from the content unless ``fmt`` names
     it; ``length`` keeps only a raw file's first bytes.  Every problem is
     one UserError naming the file."""
-    from emu.common.errors import UserError
-    from emu.trs80.cmdfile import parse_cmd
 
     if fmt not in IMAGE_FORMATS:
         raise UserError(f"--format: unknown format {fmt!r} (choose from {', '.join(IMAGE_FORMATS)})")

@@ -24,6 +24,7 @@ from emu.basic.tokens import END, KW, NAME, NUM, OP, RAW, STR, Token, tokenize
 from emu.basic.values import (
     INT_MAX, INT_MIN, STRING_MAX, Dbl, dbl, f32, format_number, to_int16,
 )
+from emu.basic.values import parse_number
 
 if TYPE_CHECKING:  # pragma: no cover
     from emu.basic.interpreter import Interpreter
@@ -237,7 +238,6 @@ def _asc(s):
 
 
 def _val(s):
-    from emu.basic.values import parse_number
     s = _str(s).strip()
     got = parse_number(s, allow_sign=True)
     return 0 if got is None else got[0]

@@ -33,6 +33,9 @@ from emu.basic.values import (
     Dbl, coerce, f32, format_number, parse_number, to_int16,
 )
 from emu.common.errors import BudgetExceeded, UserError
+from emu.basic.compiler import _raiser
+from emu.basic.compiler import op_add
+from emu.basic.tokens import RAW, tokenize
 
 SCREEN_COLUMNS = 64
 PRINT_ZONE = 16
@@ -147,7 +150,6 @@ class Interpreter:
             try:
                 stmts = Compiler(self, self.lines[self._order[index]], index).compile_line()
             except RecursionError:
-                from emu.basic.compiler import _raiser
                 stmts = [_raiser("OM")]
             self._compiled[index] = stmts
         return stmts
@@ -317,7 +319,6 @@ class Interpreter:
             raise BasicError("NF")
         entry = stack[i]
         del stack[i + 1:]
-        from emu.basic.compiler import op_add
         value = op_add(self.scalars.get(entry.key, self._zero(entry.key[-1])), entry.step)
         value = coerce(value, entry.key[-1])
         self.scalars[entry.key] = value
@@ -456,7 +457,6 @@ class Interpreter:
 
     # ===================================================================== DATA
     def _collect_data(self) -> None:
-        from emu.basic.tokens import RAW, tokenize
         items = []
         for n in self._order:
             text = self.lines[n]

@@ -165,40 +165,6 @@ def report_text(results) -> str:
     return "\n".join(out) + "\n"
 
 
-def plot(results, path) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from emu.minimover import driver_model as dm
-    from emu.common.files import save_figure
-
-    rows = results["delay_sweep"]
-    ds = [r["delay"] for r in rows]
-    fig, (ax, diff) = plt.subplots(2, 1, figsize=(8, 7.5), sharex=True)
-    span = range(0, max(ds) + 1, max(1, max(ds) // 200))
-    ax.plot(list(span), [dm.manual_delay_ms(d) for d in span], "k--", linewidth=1,
-            label="VII-A: 1.2 + 0.03 D ms")
-    diff.axhline(0.0, color="k", linestyle="--", linewidth=1)
-    for s in range(1, 7):
-        pts = [(r["delay"], r["by_motors"][s]["ms"]) for r in rows
-               if r["by_motors"][s]["ms"] is not None]
-        label = f"measured, {s} motor{'s' if s > 1 else ''} per pass"
-        line, = ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", markersize=3,
-                        linewidth=0.8, label=label)
-        diff.plot([p[0] for p in pts], [1000 * (p[1] - dm.manual_delay_ms(p[0])) for p in pts],
-                  "o-", markersize=3, linewidth=0.8, color=line.get_color(), label=label)
-    ax.set_ylabel("step period, ms")
-    ax.set_title("Table 17 on the emulated Model I: measured step period vs VII-A")
-    ax.legend(fontsize="small")
-    ax.grid(True, alpha=0.3)
-    diff.set_xlabel(f"ARMBASIC delay D ({dm.cont_rule_text(1)})")
-    diff.set_ylabel("measured - (1.2 + 0.03 D) ms, us")
-    diff.grid(True, alpha=0.3)
-    fig.tight_layout()
-    save_figure(fig, path)
-
-
 def _jsonable(value):
     if isinstance(value, dict):
         return {str(k): _jsonable(v) for k, v in value.items()}
@@ -208,6 +174,10 @@ def _jsonable(value):
 
 
 def run(args) -> int:
+    # start-up: the emulator is imported only once a run is asked for (mm5 --help)
+    from emu.common.progress import Progress
+    from emu.minimover.step_analysis import plot_measured_period_vs_delay, require_matplotlib
+    from emu.minimover.timing_experiment import measure_all
     from emu.minimover import driver_model as dm
     from emu.common.errors import UserError
 
@@ -226,10 +196,7 @@ def run(args) -> int:
         if not os.path.isdir(folder):
             raise UserError(f"--plot {args.plot}: folder {folder} does not exist")
     if args.plot is not None:
-        from emu.minimover.step_analysis import require_matplotlib
         require_matplotlib("--plot")
-    from emu.common.progress import Progress
-    from emu.minimover.timing_experiment import measure_all
 
     with Progress("mm5 timing", 0, unit=" measurements", quiet=args.quiet) as bar:
         def progress(done, total):
@@ -242,7 +209,7 @@ def run(args) -> int:
     else:
         sys.stdout.write(report_text(results))
     if args.plot:
-        plot(results, args.plot)
+        plot_measured_period_vs_delay(results, args.plot)
         if not args.json:
             print(f"plot -> {args.plot}")
     return 0

@@ -375,18 +375,3 @@ def atomic_write(path: str | os.PathLike, fill: Callable[[IO], None],
 
 def write_bytes(path: str | os.PathLike, data: bytes) -> None:
     atomic_write(path, lambda handle: handle.write(data), binary=True)
-
-
-def save_figure(fig, path: str | os.PathLike, dpi: int = 110) -> None:
-    """Save a matplotlib figure as PNG, whole or not at all, and close it.
-
-    The "Software" metadata is left out so that the same figure gives the
-    same bytes whatever matplotlib version drew it."""
-    import matplotlib.pyplot as plt
-
-    try:
-        atomic_write(path, lambda handle: fig.savefig(handle, format="png", dpi=dpi,
-                                                      metadata={"Software": None}),
-                     binary=True)
-    finally:
-        plt.close(fig)

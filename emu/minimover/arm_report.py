@@ -13,6 +13,7 @@ from emu.minimover import armbasic as ab
 from emu.minimover import driver_model as dm
 from emu.common.errors import UserError
 from emu.trs80.clock import CLOCK_HZ
+from emu.minimover.keyscript import parse_key_script
 
 STATEMENTS = ("@STEP", "@CLOSE", "@SET", "@RESET", "@READ", "@ARM")
 
@@ -69,7 +70,6 @@ def run_statement(session, name: str, args: tuple):
 
 def check_statement(name: str, args: tuple, what: str) -> None:
     """Argument checks before anything runs (nothing half done)."""
-    from emu.minimover.keyscript import parse_key_script
     try:
         if name == "@STEP":
             ab.compensate_hand(ab.normalise_joints(args[1]), 1)
@@ -102,7 +102,7 @@ def period_lines(result) -> list[str]:
         shown = ", ".join(f"{v} T = {_ms(v):.4f} ms x{intervals.count(v)}" for v in values[:3])
         if len(values) > 3:
             shown += f", ... ({len(values) - 3} more values, mostly pauses between keys)"
-        line = f"  time per step, {ab.MOTOR_LABELS[motor]} ({counts[motor]} latch writes): {shown}"
+        line = f"  time per step, {ab.MOTOR_NAMES[motor]} ({counts[motor]} latch writes): {shown}"
         lines.append(line)
     if lines and result.delay is not None:
         lines.append(f"    VII-A: 1.2 + 0.03 x {result.delay} = "
@@ -125,7 +125,7 @@ def command_lines(result) -> list[str]:
         lines.append(f"  {'motor':<19}{'counted':>8}{'latched':>9}{'moved':>7}"
                      f"{'slipped':>9}{'stalled':>9}")
         for m in rows:
-            label = f"{ab.MOTOR_LABELS[m]} ({ab.JOINT_NAMES[m]})"
+            label = f"{ab.MOTOR_NAMES[m]} ({ab.JOINT_NAMES[m]})"
             lines.append(f"  {label:<19}{commanded[m]:>8}{latched[m]:>9}{made[m]:>7}"
                          f"{slipped[m]:>9}{stalled[m]:>9}")
     lines.extend(period_lines(result))

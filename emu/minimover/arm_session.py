@@ -44,6 +44,15 @@ from emu.minimover import driver_model as dm
 from emu.common.errors import BudgetExceeded, UserError
 from emu.trs80.clock import CLOCK_HZ
 from emu.trs80.model1 import HALT_OPCODE
+from tools.assemble import assemble_file_cached
+from peripherals.run_record import EVENT_DTYPE
+import asm
+from emu.trs80.model1 import Model1
+from peripherals.arm import ELBOW_TO_HAND_COUPLING, NO_SLIP_RATES, MiniMoverArm
+from peripherals.minimover_card import MiniMoverCard
+from emu.minimover.keyscript import ms_to_tstates
+from emu.minimover.keyscript import KeyScript, parse_key_script
+from emu.minimover.keyscript import schedule_key_script
 
 #: ARMBASIC's jump table, offsets from its base (asm/armbasic.asm).
 ENTRIES = {"STEP": 0, "CLOSE": 3, "SET": 6, "RESET": 9, "READ": 12, "ARM": 15, "STEPC": 18}
@@ -184,10 +193,6 @@ class ArmSession:
                  arm_factory=None, grip_switch_fault: str | None = None,
                  heartbeat_handler_tstates: int | None = None,
                  engine: str | None = None) -> None:
-        import asm
-        from emu.trs80.model1 import Model1
-        from peripherals.arm import ELBOW_TO_HAND_COUPLING, NO_SLIP_RATES, MiniMoverArm
-        from peripherals.minimover_card import MiniMoverCard
         assemble_file = _assemble_file
 
         if isinstance(arms, int) and not isinstance(arms, bool):
@@ -405,7 +410,6 @@ class ArmSession:
         if budget_tstates is None:
             budget_tstates = self.budget_tstates
         if budget_tstates is None:
-            from emu.minimover.keyscript import ms_to_tstates
             budget_tstates = (ms_to_tstates(script.end_ms if script else 0)
                               + _seconds_to_tstates(SET_GRACE_SECONDS))
         return self._command(f"@SET {delay}", "SET", budget_tstates, d=delay, cont=cont,
@@ -437,7 +441,6 @@ class ArmSession:
 
     # -- keyboard -------------------------------------------------------------------------
     def _script(self, keys):
-        from emu.minimover.keyscript import KeyScript, parse_key_script
         if keys is None or isinstance(keys, KeyScript):
             return keys
         return parse_key_script(keys)
@@ -455,7 +458,6 @@ class ArmSession:
 
     def _command(self, text: str, entry: str, budget: int, *, d=None, cont=None,
                  script=None) -> CommandResult:
-        from emu.minimover.keyscript import schedule_key_script
 
         if d is not None:
             self._write_params(d=d)
@@ -538,12 +540,10 @@ class ArmSession:
 
 
 def _assemble_file(path, org: int = 0, defines: dict | None = None):
-    from tools.assemble import assemble_file_cached
     return assemble_file_cached(path, defines, org)
 
 
 def _event_dtype():
-    from peripherals.run_record import EVENT_DTYPE
     return EVENT_DTYPE
 
 

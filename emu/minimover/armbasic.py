@@ -74,7 +74,13 @@ from emu.trs80.model1 import HALT_OPCODE, HALT_TSTATES
 from peripherals.minimover import (ARM_PORTS, ELBOW, HAND, JOINT_NAMES,  # noqa: E402
                                    PORT_AS_LISTED)
 from peripherals.minimover import MOTOR_COUNT as MOTORS  # noqa: E402
-from peripherals.minimover import MOTOR_NAMES as MOTOR_LABELS  # noqa: E402
+from peripherals.minimover import MOTOR_NAMES  # noqa: E402
+import bisect
+import asm
+from emu.trs80.model1 import Model1
+from peripherals.arm import ELBOW_TO_HAND_COUPLING, NO_SLIP_RATES, MiniMoverArm
+from peripherals.minimover_card import MiniMoverCard
+from tools.assemble import assemble_file_cached
 
 CALL_OPCODE = 0xCD
 #: CALL nn: 17 T (Zilog UM0080; SingleStepTests cd.json: len(cycles) = 17).
@@ -254,7 +260,6 @@ class StepCall:
         if dominant is None:
             return []
         dom_times = [t for t, m, _ in self.latch_writes if m == dominant]
-        import bisect
         out = []
         for t, m, _ in self.latch_writes:
             if m != motor:
@@ -299,11 +304,6 @@ class StepRunner:
     def __init__(self, arm_number: int = 1, *, load_address: int | None = None,
                  load_condition: str = "none", as_listed: bool = False,
                  ram_kb: int = 16, arm=None, engine: str | None = None) -> None:
-        import asm
-        from emu.trs80.model1 import Model1
-        from peripherals.arm import ELBOW_TO_HAND_COUPLING, NO_SLIP_RATES, MiniMoverArm
-        from peripherals.minimover_card import MiniMoverCard
-        from tools.assemble import assemble_file_cached
 
         if isinstance(arm_number, bool) or arm_number not in ARM_PORTS:
             raise UserError(f"arm number {arm_number!r}: choose 1 (J1 E1-E2, ports 98H-9FH "

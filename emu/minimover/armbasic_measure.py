@@ -17,6 +17,7 @@ import math
 
 from emu.minimover import driver_model as dm
 from emu.trs80.clock import CLOCK_HZ, HEARTBEAT_TSTATES
+from emu.minimover.arm_session import ArmSession, heartbeat_handler
 
 #: Table 3 (V-C): load, maximum no-slip half-steps per second, ARMBASIC delay.
 TABLE_3 = (("none", 525, 20), ("half", 370, 50), ("rated", 230, 100))
@@ -48,7 +49,6 @@ def _single_period(intervals: list[int]) -> int:
 def set_step_period(delay: int, key: str = "1", hold_ms: int = 200) -> dict:
     """Hold ``key`` in @SET for ``hold_ms``: the steady step period of each
     motor it drives (T-states and ms) and the number of motors."""
-    from emu.minimover.arm_session import ArmSession
 
     session = ArmSession()
     result = session.set(delay, keys=f"{key}@0-{hold_ms} 0@{hold_ms + 50}")
@@ -67,7 +67,6 @@ def set_step_period(delay: int, key: str = "1", hold_ms: int = 200) -> dict:
 
 def close_step_period(delay: int) -> dict:
     """@CLOSE from 1 in open: the steady time per closing step."""
-    from emu.minimover.arm_session import ArmSession
 
     session = ArmSession()
     result = session.close(delay)
@@ -84,8 +83,6 @@ def heartbeat_effect(handler_tstates: int, delay: int = 50, steps: int = 400,
     ``load``) stepping ``steps`` times at D with the 40 Hz
     interrupt on and a handler of ``handler_tstates`` (13 T acceptance
     included) at 0038H, against the same run with interrupts off."""
-    from emu.minimover.arm_session import ArmSession, heartbeat_handler
-
     _, exact = heartbeat_handler(handler_tstates)
     runs = {}
     for name, h in (("off", None), ("on", handler_tstates)):

@@ -21,6 +21,13 @@ from dataclasses import dataclass, field
 
 from emu.basic.errors import Stop
 from emu.common.errors import BudgetExceeded, UserError
+from emu.minimover.arm_session import ArmSession
+from emu.minimover.keyscript import parse_key_script
+from peripherals.world import load_world_file
+from emu.trs80.clock import CLOCK_HZ
+from emu.minimover.keyscript import KeyScript
+from emu.trs80.memory_map import RAM_START, VIDEO_START
+from emu.minimover.arm_session import CommandBudgetExceeded
 
 MOTORS = 6
 END_KEY = "0"
@@ -41,7 +48,6 @@ class ArmCommand:
 
     @property
     def ms(self) -> float:
-        from emu.trs80.clock import CLOCK_HZ
         return self.tstates / CLOCK_HZ * 1000.0
 
     def to_json(self) -> dict:
@@ -73,7 +79,6 @@ class SessionHost:
     commands: list = field(default_factory=list)
 
     def __post_init__(self) -> None:
-        from emu.minimover.keyscript import KeyScript
         if self.key_script is None:
             self.key_script = KeyScript(())
         self._groups, self._holds = split_key_script(self.key_script)
@@ -106,7 +111,6 @@ class SessionHost:
             else self.machine.memory.memory[address]
 
     def poke(self, address: int, value: int) -> None:
-        from emu.trs80.memory_map import RAM_START, VIDEO_START
         memory = self.machine.memory
         if VIDEO_START <= address < RAM_START or RAM_START <= address < memory.ram_end:
             self.machine.load(address, bytes((value,)))
@@ -132,7 +136,6 @@ class SessionHost:
         return cmd
 
     def _run(self, method: str, *args, **kwargs):
-        from emu.minimover.arm_session import CommandBudgetExceeded
         try:
             getattr(self.session, method)(*args, **kwargs)
         except CommandBudgetExceeded as exc:
@@ -147,7 +150,6 @@ class SessionHost:
         return self._run("close", d)
 
     def set(self, d: int | None) -> ArmCommand:
-        from emu.minimover.keyscript import KeyScript
         if self._set_index >= len(self._groups):
             raise Stop("keys", "@SET in {line}: the key script has no more keys "
                        "(manual mode would wait for the 0 key forever)")
@@ -185,14 +187,11 @@ def open_host(*, keys: str | None = None, world: str | None = None,
     (peripherals/world.py); ``pose``: the arm's start pose; ``session``: an
     ArmSession built by the caller instead; ``engine``: the Z-80 engine that
     runs the @ commands (emu.z80.cpu.ENGINES, None = the default)."""
-    from emu.minimover.arm_session import ArmSession
-    from emu.minimover.keyscript import parse_key_script
 
     script = parse_key_script(keys) if keys else None
     if session is None:
         world_model = None
         if world is not None:
-            from peripherals.world import load_world_file
             world_model = load_world_file(world)
         session = ArmSession(tuple(arms), pose=pose, world=world_model, engine=engine)
     return SessionHost(session, script, tstate_budget)

@@ -17,6 +17,8 @@ from emu.minimover.basic_arm import open_host
 from emu.basic.interpreter import Interpreter, RunResult
 from emu.common.errors import UserError
 from emu.trs80.clock import CLOCK_HZ
+from peripherals.arm import ArmPose
+from emu.basic.tokens import split_line_number
 
 #: default budget: one minute of emulated @ command time
 DEFAULT_BUDGET_TSTATES = int(60 * CLOCK_HZ)
@@ -74,7 +76,6 @@ def parse_start(text: str | None):
     (inches, degrees; G the hand opening, default 1 in), or None."""
     if text is None:
         return None
-    from peripherals.arm import ArmPose
     fields = [f for f in text.replace(" ", "").split(",") if f]
     if len(fields) not in (5, 6):
         raise UserError(f"--start {text}: expected X,Y,Z,P,R[,G] (inches, degrees)")
@@ -128,7 +129,6 @@ def run_text(text: str, **kwargs) -> BasicRun:
 def repl(interp: Interpreter, stdin=None, stdout=None) -> int:
     """The immediate-mode prompt: numbered lines are stored, others run at once;
     LIST [a[-b]], RUN [n], NEW.  Returns 0 at the end of input."""
-    from emu.basic.tokens import split_line_number
 
     stdin = stdin or sys.stdin
     stdout = stdout or sys.stdout

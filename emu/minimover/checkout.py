@@ -16,6 +16,12 @@ prints it.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import asm
+from tools.assemble import assemble_file
+from emu.trs80.model1 import Model1
+from peripherals.arm import MiniMoverArm
+from peripherals.minimover import ARM_PORTS, AUX_INPUT_OFFSET, HAND, MOTOR_COUNT, MOTOR_NAMES
+from peripherals.minimover_card import MiniMoverCard, winding_list
 
 PROGRAM_ORG = 0x4200
 RESULT_ADDR = 0x4300        # where the IN program stores what it read
@@ -33,8 +39,6 @@ IN_SOURCE = "checkout_in.asm"
 
 
 def _assemble(name: str, defines: dict[str, int]) -> bytes:
-    import asm
-    from tools.assemble import assemble_file
 
     return assemble_file(asm.source_path(name), defines=defines, org=PROGRAM_ORG).flat_image()
 
@@ -79,11 +83,6 @@ def run_checkout(arm: int = 1, card_base: int | None = None) -> CheckoutResult:
     (peripherals.arm.MiniMoverArm) on the card: the "manual" parts of II-C --
     trying the drive gears, opening and closing the hand by turning its gear --
     are the arm model's ``back_drive``, which a motor holding torque refuses."""
-    from emu.trs80.model1 import Model1
-    from peripherals.arm import MiniMoverArm
-    from peripherals.minimover import (ARM_PORTS, AUX_INPUT_OFFSET, HAND, MOTOR_COUNT,
-                                       MOTOR_NAMES)
-    from peripherals.minimover_card import MiniMoverCard, winding_list
 
     first_port = ARM_PORTS[arm]
     model = MiniMoverArm()

@@ -48,6 +48,8 @@ from emu.z80 import isa
 from peripherals.minimover import ARM_PORTS as CARD_PORTS  # noqa: F401 (re-exported)
 from peripherals.minimover import MOTOR_COUNT as MOTORS
 from peripherals.minimover import PHASE_TABLE, PORT_AS_LISTED  # noqa: F401 (re-exported)
+from fractions import Fraction
+from emu.trs80.clock import CRYSTAL_HZ
 #: Code-relative address of TABP (Table 17 line 162) and the code length.
 TABP_OFFSET = 0x00B4
 CODE_LENGTH = 0x00BC
@@ -563,8 +565,6 @@ def _ideal_cont(delay: int, motors_stepping: int) -> int:
     # Exact rationals: (1.2 + 0.03 D) ms x 10644500/6 Hz = 21289 (40 + D) / 400 T.
     # An exact tie (D = 4360 and 25160 for one motor) goes to the larger CONT,
     # the longer period; asm/armbasic.asm GETCNT computes the same integer.
-    from fractions import Fraction
-    from emu.trs80.clock import CRYSTAL_HZ
     target = (Fraction(12, 10) + Fraction(3, 100) * delay) / 1000 * Fraction(CRYSTAL_HZ, 6)
     fixed = pass_tstates(1, motors_stepping) - delay_iteration_tstates()
     value = (target - fixed) / delay_iteration_tstates() + Fraction(1, 2)

@@ -36,6 +36,7 @@ from fractions import Fraction
 from emu.common.errors import UserError
 from emu.trs80.clock import CRYSTAL_HZ
 from emu.trs80.keyboard import key_position
+from emu.trs80.keyboard import LAYOUT
 
 #: A key given without an END is held this long (ms).
 TAP_MS = Fraction(50)
@@ -89,7 +90,6 @@ class KeyScript:
 
 
 def _canonical_key(name: str, what: str) -> str:
-    from emu.trs80.keyboard import LAYOUT
     try:
         row, column = key_position(name)
     except UserError:

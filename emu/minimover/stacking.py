@@ -50,11 +50,19 @@ on the emulated machine by :func:`set_periods`) is seen n times.
 from __future__ import annotations
 
 import json
+import sys
 import math
 from dataclasses import dataclass, field
 from fractions import Fraction
 
 from peripherals import kinematics as kin
+from emu.minimover.basic_runner import parse_start
+from emu.minimover.arm_session import ArmSession
+from peripherals.world import World
+from emu.minimover.keyscript import TSTATES_PER_MS
+from pathlib import Path
+from emu.common.files import write_bytes
+from peripherals.world import hand_geometry
 
 #: the layout (inches)
 RADIUS_IN = 7.5
@@ -108,7 +116,6 @@ def _start_text(x: float, y: float, z: float, opening: float) -> str:
 
 
 def _start_pose(text: str):
-    from emu.minimover.basic_runner import parse_start
     return parse_start(text)
 
 
@@ -132,7 +139,6 @@ class _Frame:
     def centre(self, pos):
         """The point between the fingertips and the grip line's direction
         (peripherals/world.py's hand_geometry, the world's own function)."""
-        from peripherals.world import hand_geometry
         g = hand_geometry(self.thetas(pos), OPEN_IN, h=kin.SHOULDER_HEIGHT_IN,
                           l=kin.SEGMENT_LENGTH_IN, ll=kin.HAND_LENGTH_IN)
         return g.centre, g.grip_yaw_deg
@@ -240,8 +246,6 @@ def set_periods() -> dict[str, int]:
     global _PERIODS
     if _PERIODS is not None:
         return _PERIODS
-    from emu.minimover.arm_session import ArmSession
-    from peripherals.world import World
     session = ArmSession(world=World(table=False))
     out = {}
     for motor in (BASE, SHOULDER, ELBOW, HAND):
@@ -257,7 +261,6 @@ def set_periods() -> dict[str, int]:
 
 
 def _ms(tstates) -> Fraction:
-    from emu.minimover.keyscript import TSTATES_PER_MS
     return Fraction(tstates) / TSTATES_PER_MS
 
 
@@ -299,8 +302,6 @@ def _fmt(ms: Fraction) -> str:
 def write_files(directory, boxes: int = 10, stem: str = "table14_stack") -> list:
     """Write STEM_world.json, STEM.keys and STEM.inputs into ``directory``
     (the start pose is :attr:`Plan.start`, given to ``--start``)."""
-    from pathlib import Path
-    from emu.common.files import write_bytes
     p = plan(boxes)
     d = Path(directory)
     files = {f"{stem}_world.json": p.world_json(), f"{stem}.keys": p.keys + "\n",
@@ -311,7 +312,6 @@ def write_files(directory, boxes: int = 10, stem: str = "table14_stack") -> list
 
 
 if __name__ == "__main__":      # pragma: no cover
-    import sys
     target = sys.argv[1] if len(sys.argv) > 1 else "examples"
     for path in write_files(target):
         print(path)

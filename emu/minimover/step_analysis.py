@@ -20,14 +20,17 @@ static model (:mod:`emu.minimover.driver_model`): nothing here is pasted text.
 
 from __future__ import annotations
 
+import importlib.util
 from dataclasses import dataclass, field
 from typing import Sequence
 
 from emu.minimover import driver_model as dm
 from emu.common.errors import UserError
-from emu.common.files import save_figure
+from emu.common.files import atomic_write
 from emu.trs80.clock import CLOCK_HZ, tstates_to_ms
 from peripherals.minimover import JOINT_NAMES, MOTOR_IDENTIFIERS, MOTOR_NAMES
+from types import SimpleNamespace
+import numpy as np
 
 TEXT_DIAGRAM_COLUMNS = 60
 
@@ -42,7 +45,6 @@ def expected_tstates(del_words: Sequence[int], cont: int) -> int:
     and the final RET Z.  Exact unless a TABP look-up crosses a page (1 T less
     per such step: never at the default load address; see
     :func:`emu.minimover.driver_model.latch_schedule` for the exact schedule)."""
-    from types import SimpleNamespace
 
     words = [int(n) & 0xFFFF for n in del_words]
     negative = [bool(w & 0x8000) for w in words]
@@ -96,7 +98,6 @@ def model_figures() -> dict:
 
 
 def _events(calls):
-    import numpy as np
     return np.concatenate([c.events for c in calls])
 
 
@@ -210,8 +211,6 @@ _LOST_COLOURS = {"slipped": "tab:red", "stalled": "tab:orange", "indeterminate":
 
 def require_matplotlib(option: str = "--plot") -> None:
     """A one-line :class:`UserError` before a run when matplotlib is missing."""
-    import importlib.util
-
     if importlib.util.find_spec("matplotlib") is None:
         raise UserError(f"{option} needs matplotlib, which is not installed: "
                         "pip install 'minimover5-emu[plot]' (or pip install matplotlib)")
@@ -226,7 +225,7 @@ def draw_timing_diagram(rows: Sequence[TimingRow], path, *, end_ms: float, title
     (slipped, Table 3), orange (stalled at an end stop, Table 2) or grey
     (indeterminate).  The legend sits outside the plotting area, so it never
     covers a tick."""
-    import matplotlib
+    import matplotlib   # start-up: only a command that plots pays for matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -318,7 +317,7 @@ def plot_schedule_timing(schedule: "dm.Schedule", path, title: str = "") -> None
 def plot_period_vs_delay(path, delays: Sequence[int] = range(0, 201)) -> None:
     """Pass period against D for 1..6 motors stepping, beside 1.2 + 0.03 D."""
     require_matplotlib()
-    import matplotlib
+    import matplotlib   # start-up: only a command that plots pays for matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -340,3 +339,53 @@ def plot_period_vs_delay(path, delays: Sequence[int] = range(0, 201)) -> None:
     diff.grid(True, alpha=0.3)
     fig.tight_layout()
     save_figure(fig, path)
+
+
+def plot_measured_period_vs_delay(results, path) -> None:
+    """``mm5 timing --plot``: the measured step period against D for 1..6
+    motors (emu.minimover.timing_experiment.measure_all's results), beside
+    VII-A's 1.2 + 0.03 D ms, and the difference in microseconds."""
+    require_matplotlib()
+    import matplotlib   # start-up: only a command that plots pays for matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = results["delay_sweep"]
+    ds = [r["delay"] for r in rows]
+    fig, (ax, diff) = plt.subplots(2, 1, figsize=(8, 7.5), sharex=True)
+    span = range(0, max(ds) + 1, max(1, max(ds) // 200))
+    ax.plot(list(span), [dm.manual_delay_ms(d) for d in span], "k--", linewidth=1,
+            label="VII-A: 1.2 + 0.03 D ms")
+    diff.axhline(0.0, color="k", linestyle="--", linewidth=1)
+    for s in range(1, 7):
+        pts = [(r["delay"], r["by_motors"][s]["ms"]) for r in rows
+               if r["by_motors"][s]["ms"] is not None]
+        label = f"measured, {s} motor{'s' if s > 1 else ''} per pass"
+        line, = ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", markersize=3,
+                        linewidth=0.8, label=label)
+        diff.plot([p[0] for p in pts], [1000 * (p[1] - dm.manual_delay_ms(p[0])) for p in pts],
+                  "o-", markersize=3, linewidth=0.8, color=line.get_color(), label=label)
+    ax.set_ylabel("step period, ms")
+    ax.set_title("Table 17 on the emulated Model I: measured step period vs VII-A")
+    ax.legend(fontsize="small")
+    ax.grid(True, alpha=0.3)
+    diff.set_xlabel(f"ARMBASIC delay D ({dm.cont_rule_text(1)})")
+    diff.set_ylabel("measured - (1.2 + 0.03 D) ms, us")
+    diff.grid(True, alpha=0.3)
+    fig.tight_layout()
+    save_figure(fig, path)
+
+
+def save_figure(fig, path: str | os.PathLike, dpi: int = 110) -> None:
+    """Save a matplotlib figure as PNG, whole or not at all, and close it.
+
+    The "Software" metadata is left out so that the same figure gives the
+    same bytes whatever matplotlib version drew it."""
+    import matplotlib.pyplot as plt   # start-up: only a command that plots pays for matplotlib
+
+    try:
+        atomic_write(path, lambda handle: fig.savefig(handle, format="png", dpi=dpi,
+                                                      metadata={"Software": None}),
+                     binary=True)
+    finally:
+        plt.close(fig)

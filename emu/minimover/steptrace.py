@@ -21,6 +21,8 @@ trap then undoes as it does after a full-speed run).
 from __future__ import annotations
 
 from contextlib import contextmanager
+from tools.expressions import CODE
+from emu.tracing import trace_lines, trace_records
 
 
 #: The width the trace columns are padded to before the source line.
@@ -30,7 +32,6 @@ SOURCE_COLUMN = 118
 def source_lines(runner) -> dict[int, str]:
     """Address -> ``'  140 OUT (C),D ;SEND IT OUT'`` for every instruction of
     the runner's program, and the stub's two instructions."""
-    from tools.expressions import CODE
 
     program = runner.program
     out = {}
@@ -55,8 +56,6 @@ class _Tracer:
         """The machine protocol's run_until (emu/machine.py), one instruction
         at a time through ``mm5 trace``'s own stepping (trace_records): 'halt'
         after a HALT, 'until' at T-state ``until``."""
-        from emu.tracing import trace_lines, trace_records
-
         cpu = self.machine.cpu
         if cpu.tstates >= until:
             return "until"
@@ -75,7 +74,6 @@ class _Tracer:
 @contextmanager
 def traced(runner, handle):
     """Within the block, every call of ``runner`` is traced into ``handle``."""
-    from emu.tracing import trace_lines
 
     machine = runner.machine
     tracer = _Tracer(machine, source_lines(runner), handle.write)

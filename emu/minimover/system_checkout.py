@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 from emu.minimover.keyscript import ms_to_tstates
 from peripherals import kinematics as kin
+from emu.minimover.arm_session import ArmSession
 
 HOLD_MS = 250           # each key held this long
 GAP_MS = 100            # between keys
@@ -83,7 +84,6 @@ def _window_change(events, arm, t0: int, t1: int) -> dict:
 
 def run_system_checkout(arm: int = 1, *, delay: int = 50, grip_fault: str | None = None,
                         world=None) -> SystemCheckout:
-    from emu.minimover.arm_session import ArmSession
 
     session = ArmSession(arms=(arm,), grip_switch_fault=grip_fault, world=world)
     steps: list[SystemStep] = []

@@ -32,6 +32,7 @@ from typing import Callable, Sequence
 from emu.minimover import driver_model as dm
 from emu.trs80.clock import CLOCK_HZ, tstates_to_ms
 from peripherals.minimover import MOTOR_COUNT, SHOULDER, TABLE_3
+from emu.minimover.armbasic import StepRunner
 
 DEFAULT_DELAYS = (0, 10, 20, 30, 50, 75, 100, 150, 200, 500, 1000)
 DEFAULT_CONTS = (1, 2, 5, 10, 23, 64, 126, 228, 433, 1000, 10000, 65535, 0)
@@ -70,7 +71,6 @@ class Bench:
         self._sign = {}
 
     def call(self, counts, cont, load="none"):
-        from emu.minimover.armbasic import StepRunner
         if load not in self._runners:
             self._runners[load] = StepRunner(self.arm_number, load_address=self.load_address,
                                              load_condition=load)
@@ -109,7 +109,6 @@ def measure_period(bench, cont: int, motors_stepping: int, steps: int) -> dict:
 def measure_all(delays: Sequence[int] = DEFAULT_DELAYS, conts: Sequence[int] = DEFAULT_CONTS,
                 steps: int = DEFAULT_STEPS, arm_number: int = 1,
                 progress: Callable[[int, int], None] | None = None) -> dict:
-    from emu.minimover.armbasic import StepRunner
 
     total = measurement_count(delays, conts)
     done = 0

@@ -35,6 +35,7 @@ from emu.trs80.clock import CLOCK_HZ, HEARTBEAT_TSTATES
 from emu.trs80.iobus import CassettePortFF, IOBus
 from emu.trs80.memory_map import LATCH_HEARTBEAT, RAM_START, Model1Memory
 from emu.scheduler import EventScheduler
+from emu.z80.cpu import Z80
 
 HEARTBEAT_EVENT = "EI heartbeat"
 __all__ = ["Model1", "HALT_OPCODE", "HALT_TSTATES", "HEARTBEAT_EVENT"]
@@ -49,7 +50,6 @@ class Model1(Machine):
     def __init__(self, ram_kb: int = 16, expansion_interface: bool = False,
                  rom: bytes | bytearray | str | os.PathLike | None = None,
                  heartbeat: bool | None = None, engine: str | None = None) -> None:
-        from emu.z80.cpu import Z80  # the CPU owner's core
 
         self.io = IOBus()
         self.memory = Model1Memory(ram_kb, expansion_interface, rom, io=self.io)

@@ -20,6 +20,7 @@ import signal
 import sys
 
 from emu.common.errors import UserError
+from peripherals.minimover_card import MOTOR_NAMES, winding_list
 from emu.ui.session import FLAG_NAMES, Session, flag_text, registers_of
 
 PROMPT = "(mm5) "
@@ -364,8 +365,6 @@ class Monitor(cmd.Cmd):
 
     def do_card(self, arg) -> None:
         """card: the interface card's six motor latches and the windings they energise."""
-        from peripherals.minimover_card import winding_list
-
         s = self.session
         self.say(f"card at {s.card.base:02X}H, {len(s.card.latch_events)} latch writes")
         for latch in s.latches():
@@ -374,8 +373,6 @@ class Monitor(cmd.Cmd):
 
     def do_arm(self, arg) -> None:
         """arm: the arm's joints (half-steps, degrees), hand and fingertip."""
-        from peripherals.minimover_card import MOTOR_NAMES
-
         arm = self.session.arm
         angles = arm.joint_angles_deg()
         for m, name in enumerate(MOTOR_NAMES):
@@ -456,7 +453,9 @@ def run_monitor(session: Session, *, commands=None, stdout=None, budget=DEFAULT_
     terminal; returns 0, or 1 when a scripted command failed."""
     if commands is None and sys.stdin.isatty():
         try:
-            import readline  # noqa: F401 - line editing and history for cmd
+            # only for a terminal: line editing and history for cmd (start-up
+            # cost and terminal side effects a script never needs)
+            import readline  # noqa: F401
         except ImportError:   # pragma: no cover - every CPython on Linux has it
             pass
         monitor = Monitor(session, stdout=stdout, budget=budget)

@@ -51,6 +51,7 @@ from urllib.parse import parse_qs, urlparse
 
 from emu.common.errors import UserError
 from emu.ui.session import Session
+from emu.common.numbers import parse_int
 
 STATIC_FILES = {"lab.html": "text/html; charset=utf-8", "lab.css": "text/css; charset=utf-8",
                 "lab.js": "text/javascript; charset=utf-8",
@@ -160,7 +161,6 @@ def _int(value, what: str) -> int:
     if isinstance(value, int):
         return value
     try:
-        from emu.common.numbers import parse_int
         return parse_int(str(value))
     except (ValueError, TypeError):
         raise UserError(f"{what}: not a whole number: {value!r}") from None

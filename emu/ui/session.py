@@ -40,6 +40,22 @@ from emu.common.errors import UserError
 from emu.trs80.clock import CLOCK_HZ
 from emu.ui.arm_view import arm_drawing
 from emu.debugger import Debugger, SourceMap, Stop
+from peripherals.world import build_world, load_world_file, parse_box_spec
+from peripherals.arm import MiniMoverArm
+from emu.trs80.model1 import Model1
+from peripherals.minimover_card import MiniMoverCard
+from emu.minimover import driver_model as dm
+from emu.minimover.armbasic import StepRunner, compensate_hand, delay_to_cont, check_cont, normalise_joints
+from tools.assemble import assemble_source
+from emu.trs80.cmdfile import parse_cmd
+from emu.z80.disasm import disassemble
+from tools.expressions import CODE, DATA
+from tools.expressions import Evaluator, ExprError, Value
+from emu.z80.cycles import CycleEngine
+from emu.z80.disasm import disassemble_one
+from peripherals.minimover_card import MOTOR_NAMES
+from emu.minimover.armbasic import CALL_TSTATES
+import math
 
 #: Registers as the faces show them: (name, how to get it from get_state()).
 REGISTER_NAMES = ("AF", "BC", "DE", "HL", "IX", "IY", "SP", "PC",
@@ -106,7 +122,6 @@ class Spec:
 
     def world(self):
         """A fresh World (boxes where they started), or None for the bare table."""
-        from peripherals.world import build_world, load_world_file, parse_box_spec
 
         boxes = []
         if self.world_file is not None:
@@ -122,7 +137,6 @@ class Spec:
 
     def arm(self):
         """The arm model for this session, on the session's world."""
-        from peripherals.arm import MiniMoverArm
 
         world = self.world()
         return MiniMoverArm() if world is None else MiniMoverArm(world=world)
@@ -229,8 +243,6 @@ class Session:
         return SourceMap(self.symbols, lines, self.spec.title)
 
     def _new_machine(self):
-        from emu.trs80.model1 import Model1
-        from peripherals.minimover_card import MiniMoverCard
 
         self.machine = Model1(ram_kb=16, heartbeat=False)
         self.arm = self.spec.arm()
@@ -238,9 +250,6 @@ class Session:
         self.machine.attach_card(self.card)
 
     def _build_step(self, delay, joints, arm=1, cont=None) -> None:
-        from emu.minimover import driver_model as dm
-        from emu.minimover.armbasic import (StepRunner, compensate_hand, delay_to_cont, check_cont,
-                                  normalise_joints)
 
         runner = StepRunner(arm, arm=self.spec.arm())
         values = normalise_joints(joints)
@@ -264,7 +273,6 @@ class Session:
                        "        HALT                    ; back in ARMBASIC: @STEP done")
 
     def _build_source(self, text, org=None, name="<lab>", include_root=None) -> None:
-        from tools.assemble import assemble_source
 
         org = 0x4200 if org is None else org   # a /CMD program's usual origin
         program = assemble_source(text, name, org=org, include_root=include_root)
@@ -283,8 +291,6 @@ class Session:
         self.machine.set_entry(self.entry)
 
     def _build_binary(self, path, org=None, entry=None) -> None:
-        from emu.trs80.cmdfile import parse_cmd
-        from emu.z80.disasm import disassemble
 
         try:
             with open(path, "rb") as handle:
@@ -312,7 +318,6 @@ class Session:
         self.machine.set_entry(start)
 
     def _listing_from_program(self, program) -> None:
-        from tools.expressions import CODE, DATA
 
         for ln in program.listing:
             address = None
@@ -328,7 +333,6 @@ class Session:
         self.lines.append(Line(len(self.lines), line_no, address, bytes(data), source, True))
 
     def _label_table(self) -> list[tuple[int, str]]:
-        from tools.expressions import CODE, DATA
 
         if self.program is None:
             return []
@@ -367,7 +371,6 @@ class Session:
         """An address as the user writes it: a label, a number (4200H, $4200,
         0x4200, decimal), an expression of them, or ``line N`` / ``#N`` (the
         address of source line N)."""
-        from tools.expressions import Evaluator, ExprError, Value
 
         spec = text.strip()
         m = re.fullmatch(r"(?:line\s+|#)(\d+)", spec, re.IGNORECASE)
@@ -390,7 +393,6 @@ class Session:
         the program's symbols and the registers (A..L, AF..HL, IX, IY, SP, PC,
         I, R; a symbol of the same name wins), with ``[e]`` the byte and
         ``{e}`` the little-endian word at address e."""
-        from tools.expressions import Evaluator, ExprError, Value
 
         symbols = {k.upper(): v for k, v in self.symbols.items()}
         state = self.cpu.get_state()
@@ -505,7 +507,6 @@ class Session:
         same T-states, with the debugger's hooks seen underneath), then fires
         the scheduler's due events as Machine.step does; the T-states of the
         step are recorded in ``last_cycles``."""
-        from emu.z80.cycles import CycleEngine
 
         machine = self.machine
         engine = CycleEngine(machine.cpu)
@@ -574,7 +575,6 @@ class Session:
         return bytes(memory[(address + i) & 0xFFFF] for i in range(length))
 
     def disassemble(self, address: int, count: int) -> list[dict]:
-        from emu.z80.disasm import disassemble_one
 
         memory = self.machine.memory.memory
         out = []
@@ -612,7 +612,6 @@ class Session:
         return mnemonic + " " + re.sub(r"\b0?([0-9A-F]{4})H\b", name, operands)
 
     def latches(self) -> list[dict]:
-        from peripherals.minimover_card import MOTOR_NAMES
 
         return [{"motor": name, "pattern": self.card.motor_latches[i],
                  "energised": self.card.energised(i)} for i, name in enumerate(MOTOR_NAMES)]
@@ -622,7 +621,6 @@ class Session:
         events = self.arm.step_events
         origin = None
         if self.spec.kind == "step":
-            from emu.minimover.armbasic import CALL_TSTATES
             origin = CALL_TSTATES      # STEP's first T-state: the stub's CALL from 0
         rows = []
         last: dict[int, int] = {}
@@ -752,7 +750,6 @@ class Session:
         two views draw them: the footprint's corners (x, y) from above; from
         the side, the footprint's extent along the arm's vertical plane (r)
         and its bottom and top (z).  Inches.  None without a world."""
-        import math
 
         world = getattr(self.arm, "world", None)
         boxes = getattr(world, "boxes", None) or []

@@ -16,6 +16,8 @@ shown as ``DEFB`` rows (Table 17's step table TABP) instead of code.
 from __future__ import annotations
 
 from emu.z80.isa import Decoded, decode, defb_text, format_operand
+from emu.common.errors import UserError
+from emu.common.numbers import parse_int
 
 ADDRESS_SPACE = 0x10000
 DATA_BYTES_PER_ROW = 4
@@ -139,8 +141,6 @@ def read_symbols(text: str, where: str = "symbols") -> dict[int, str]:
     ``7000H NAME`` / ``NAME 7000H`` pairs.  Of two names for one address
     the first is kept, a label (``; code-relative``, ``; data-relative``)
     before a constant (``; absolute``, as ``mm5 asm --symbols`` marks them)."""
-    from emu.common.errors import UserError
-    from emu.common.numbers import parse_int
 
     out: dict[int, str] = {}
     constants: dict[int, str] = {}   # "; absolute" EQUs: used only where no label is

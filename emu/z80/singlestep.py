@@ -33,6 +33,9 @@ from typing import Any, Iterable, Iterator
 
 from emu.common.errors import UserError
 from emu.z80.bus import Bus
+from emu.z80.cpu import Z80
+from emu.z80.cycles import CycleEngine, io_tstates, sst_cycles
+import numpy
 
 # The register fields of a SingleStepTests state (UPSTREAM_README.md), in
 # the order they are reported.  'ram' is separate: it lives in bus.memory.
@@ -250,7 +253,6 @@ def load_tests(path: str | Path) -> list[dict]:
 # ---------------------------------------------------------------- running
 
 def _default_cpu_class():
-    from emu.z80.cpu import Z80
     return Z80
 
 
@@ -316,7 +318,6 @@ def run_test(test: dict, cpu_class=None, file: str = "", cycles: bool = False) -
     diffs = result.differences
     check_cycles = cycles          # (the name `cycles` is the test's list below)
     if check_cycles:
-        from emu.z80.cycles import CycleEngine, io_tstates, sst_cycles
         engine = CycleEngine(cpu)
         start, states = engine.step()
         taken = len(states)
@@ -336,7 +337,6 @@ def run_test(test: dict, cpu_class=None, file: str = "", cycles: bool = False) -
         if memory[addr] != value:
             diffs.append((f"ram[0x{addr:04x}]", value, memory[addr]))
     if memory != expected_memory:
-        import numpy  # only on this (failing) path
 
         listed = {addr for addr, _value in final["ram"]}
         changed = numpy.flatnonzero(numpy.frombuffer(memory, numpy.uint8)

@@ -23,6 +23,7 @@ latches: ``mm5 step --vcd F --bus``).
 from __future__ import annotations
 
 from emu.common.vcd import Signal, write_vcd
+import numpy as np
 
 STROBES = ("nM1", "nMREQ", "nIORQ", "nRD", "nWR", "nRFSH")
 
@@ -47,7 +48,6 @@ class BusRecorder:
         self.last = start + len(states)
 
     def signals(self) -> list:
-        import numpy as np
 
         scope = self.scope
         address = [Signal(f"A{k}", scope=scope) for k in range(16)]

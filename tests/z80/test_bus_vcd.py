@@ -7,7 +7,7 @@ import pytest
 from emu.cli import main
 from emu.trs80.clock import CLOCK_HZ
 from emu.common.vcd import read_vcd, tstate_to_ns
-from peripherals.run_record import MOTOR_NAMES
+from peripherals.minimover import MOTOR_IDENTIFIERS as MOTOR_NAMES
 
 # 8000  3E 42      LD A,42H       7 T
 # 8002  D3 98      OUT (98H),A   11 T   /IORQ /WR at T 7 + 9 = 16
