@@ -15,6 +15,7 @@ from emu.common.errors import INTERRUPTED
 
 def main(argv=None) -> int:
     try:
+        # start-up: inside the Ctrl-C guard, so an early Ctrl-C is one line, not a traceback
         from emu.cli import main as cli_main
         return cli_main(argv)
     except KeyboardInterrupt:

@@ -4,6 +4,9 @@ options (the ``mm5 step`` conventions: --arm, --json, --events, --vcd,
 
 from __future__ import annotations
 
+# start-up: this module imports the library inside its functions, so that
+# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
+
 import json
 import os
 import sys

@@ -4,6 +4,9 @@ the real machine is not emulated; each @ command's emulated time is reported."""
 
 from __future__ import annotations
 
+# start-up: this module imports the library inside its functions, so that
+# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
+
 import argparse
 import json
 import sys

@@ -8,6 +8,9 @@ terminal's encoding has no such character (PYTHONIOENCODING=ascii) as a
 
 from __future__ import annotations
 
+# start-up: this module imports the library inside its functions, so that
+# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
+
 import argparse
 import sys
 

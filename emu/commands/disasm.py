@@ -1,5 +1,8 @@
 """mm5 disasm: disassemble a raw binary, an Intel HEX file or a /CMD file (emu/z80/disasm.py)."""
 
+# start-up: this module imports the library inside its functions, so that
+# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
+
 NAME = "disasm"
 HELP = """Disassemble a program image with addresses, bytes and T-states.
 The format (raw binary, Intel HEX, TRS-80 /CMD) is read from the content; --format forces it.

@@ -7,6 +7,9 @@ unless ``--no-browser``, and serve until Ctrl-C.
 
 from __future__ import annotations
 
+# start-up: this module imports the library inside its functions, so that
+# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
+
 import sys
 
 from emu.common.numbers import address_arg

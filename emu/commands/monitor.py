@@ -6,6 +6,9 @@ Thin: build the session (shared with ``mm5 lab``), then hand it to
 
 from __future__ import annotations
 
+# start-up: this module imports the library inside its functions, so that
+# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
+
 NAME = "monitor"
 HELP = """A debugger prompt on a program or on the Table 17 driver prepared for an @STEP:
   mm5 monitor --step 50 21 3        (break 'line 140', continue, step, card, arm ...)

@@ -1,5 +1,8 @@
 """mm5 reset: ARMBASIC's @RESET on the emulated Model I."""
 
+# start-up: this module imports the library inside its functions, so that
+# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
+
 from emu.commands import _armbasic_cli as cli
 
 NAME = "reset"

@@ -1,5 +1,8 @@
 """mm5 set: ARMBASIC's @SET (manual mode) on the emulated Model I."""
 
+# start-up: this module imports the library inside its functions, so that
+# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
+
 from emu.commands import _armbasic_cli as cli
 
 NAME = "set"

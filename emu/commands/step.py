@@ -25,6 +25,9 @@ which the first STEP began (17: the stub's CALL takes 17 T from power-on).
 
 from __future__ import annotations
 
+# start-up: this module imports the library inside its functions, so that
+# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
+
 import argparse
 import json
 import os

@@ -9,6 +9,9 @@ terminal, render the report, the JSON or the plot.
 
 from __future__ import annotations
 
+# start-up: this module imports the library inside its functions, so that
+# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
+
 import argparse
 import json
 import os

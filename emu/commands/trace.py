@@ -12,6 +12,9 @@ pins as a VCD.
 
 from __future__ import annotations
 
+# start-up: this module imports the library inside its functions, so that
+# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
+
 import argparse
 import sys
 

@@ -21,6 +21,7 @@ static model (:mod:`emu.minimover.driver_model`): nothing here is pasted text.
 from __future__ import annotations
 
 import importlib.util
+import os
 from dataclasses import dataclass, field
 from typing import Sequence
 
@@ -334,7 +335,7 @@ def plot_period_vs_delay(path, delays: Sequence[int] = range(0, 201)) -> None:
     ax.set_ylabel("pass period, ms")
     ax.legend(fontsize="small")
     ax.grid(True, alpha=0.3)
-    diff.set_xlabel(f"D ({cont_rule_text(1)})")
+    diff.set_xlabel(f"D ({dm.cont_rule_text(1)})")
     diff.set_ylabel("period - (1.2 + 0.03 D) ms, us")
     diff.grid(True, alpha=0.3)
     fig.tight_layout()

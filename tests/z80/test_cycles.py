@@ -97,12 +97,11 @@ def test_null_data_in_the_test_is_a_floating_bus_and_not_compared(conformance):
     assert run_test(loose, cycles=True).passed
 
 
-def test_tstates_are_the_sum_of_the_machine_cycles_and_io_offsets_come_from_them():
-    for enc in isa.all_encodings():
-        assert enc.tstates == sum(c.tstates for c in enc.cycles)
-        if enc.cycles_taken is not None:
-            assert enc.tstates_taken == sum(c.tstates for c in enc.cycles_taken)
-    # T3 of the I/O cycle: SingleStepTests' 'i' pins
+def test_io_offsets_are_the_singlestep_i_pins():
+    # (An encoding's T-states are its cycles' sum by construction, so that is
+    # no test; tests/z80/test_isa_timing.py checks every count against
+    # SingleStepTests' cycle lists, and the cycle engine's conformance run
+    # checks every T-state's pins.)  T3 of the I/O cycle: SingleStepTests' 'i' pins
     assert isa.BASE[0xD3].io_at == 9 and isa.BASE[0xDB].io_at == 9
     assert isa.ED[0x51].io_at == 10 and isa.ED[0x78].io_at == 10
     assert isa.ED[0xA2].io_at == 11 and isa.ED[0xA3].io_at == 14

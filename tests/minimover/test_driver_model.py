@@ -439,26 +439,26 @@ def assembled_driver():
     return isa, program, memory, org
 
 
-def test_isa_decode_agrees_with_every_listing_instruction(assembled_driver):
-    isa, _, memory, org = assembled_driver
-    for instr in dm.LISTING:
-        decoded = isa.decode(memory, org + instr.addr)
-        assert decoded.length == instr.length, f"line {instr.line} {instr.text}"
-        assert (decoded.tstates, decoded.tstates_taken) == (instr.tstates, instr.taken), (
-            f"line {instr.line} {instr.text}: model {instr.tstates}/{instr.taken}, "
-            f"isa {decoded.text} {decoded.tstates}/{decoded.tstates_taken}")
-
-
-def test_block_sums_agree_with_isa_over_the_assembled_driver(assembled_driver):
+def test_block_sums_agree_with_singlestep_over_the_assembled_driver(assembled_driver, conformance):
+    """Each straight block's T-states against an independent count: the
+    SingleStepTests cycle lists of the instructions the *assembled* bytes
+    decode to (a conditional inside a block counts its not-taken path, the
+    shortest of its tests).  The static model sums the instruction table;
+    this sums the third-party data."""
     isa, program, memory, org = assembled_driver
     symbols = {k.upper(): v for k, v in program.symbols.items()}
     for name, where in dm.LABELS.items():
         assert symbols[name] == org + where, f"label {name}"
+    lengths: dict[str, int] = {}
     for block in dm.BLOCKS.values():
         addr, total = org + block.start, 0
         while addr < org + block.end:
             decoded = isa.decode(memory, addr)
-            total += decoded.tstates
+            name = _opcode_file(bytes(memory[addr:addr + decoded.length]).hex())
+            if name not in lengths:
+                tests = json.loads(gzip.open(conformance / "singlestep" / name).read())
+                lengths[name] = min(len(case["cycles"]) for case in tests)
+            total += lengths[name]
             addr += decoded.length
         assert addr == org + block.end, f"block {block.name} ends mid-instruction"
         assert total == block.tstates, f"block {block.name} (lines {block.lines})"
@@ -481,7 +481,10 @@ def test_assembled_bytes_match_listing_opcodes(assembled_driver):
 
 def test_isa_decode_of_the_listing_object_bytes():
     # The object-code column of Table 17 (relocatable operands as printed,
-    # origins 0000' / 0000"), decoded by the shared instruction table.
+    # origins 0000' / 0000"), decoded by the shared instruction table, gives
+    # the instruction the listing's text names and ends where the next
+    # listed instruction begins.  (Its T-states are checked against
+    # SingleStepTests above, not against the table they come from.)
     from emu.z80 import isa
     memory = bytearray(0x10000)
     for instr in dm.LISTING:
@@ -490,14 +493,8 @@ def test_isa_decode_of_the_listing_object_bytes():
     for instr in dm.LISTING:
         decoded = isa.decode(memory, instr.addr)
         assert decoded.length == instr.length, f"line {instr.line} {instr.text}"
-        assert (decoded.tstates, decoded.tstates_taken) == (instr.tstates, instr.taken), (
-            f"line {instr.line} {instr.text}: model {instr.tstates}/{instr.taken}, "
-            f"isa {decoded.text} {decoded.tstates}/{decoded.tstates_taken}")
         mnemonic = instr.text.split(":")[-1].split()[0]
         assert decoded.text.split()[0] == mnemonic, f"line {instr.line}: {decoded.text}"
-    for block in dm.BLOCKS.values():
-        total = sum(isa.decode(memory, i.addr).tstates for i in block.instructions)
-        assert total == block.tstates, f"block {block.name} (lines {block.lines})"
 
 
 # ------------------------------------------------- helpers for mm5 timing

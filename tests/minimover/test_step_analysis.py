@@ -48,7 +48,7 @@ def test_six_motor_plot_legend_covers_no_tick_and_shows_both_directions(captured
 
 def test_static_figure_29_has_the_base_above_the_shoulder(captured, tmp_path):
     schedule = dm.latch_schedule([21, 3, 0, 0, 0, 0], dm.cont_for_delay(50))
-    dm.plot_step_timing(schedule, tmp_path / "f.png", "Figure 29")
+    sa.plot_schedule_timing(schedule, tmp_path / "f.png", "Figure 29")
     (fig,) = captured
     (ax,) = fig.axes
     ticks = dict(zip([t.get_text() for t in ax.get_yticklabels()], ax.get_yticks()))
