@@ -1,17 +1,23 @@
 """MiniMover-5 on an emulated TRS-80 Model I.
 
-The package is laid out like the machine:
+The package is laid out like the machine, in wings that import only the
+wings below them (docs/architecture.md; the contract is in pyproject.toml):
 
-* ``emu.z80``   -- the Z-80 CPU; it knows nothing of the TRS-80 and reaches
-  the world only through its bus interface (``emu.z80.bus``).
-* ``emu.machine`` -- the machine protocol every machine offers (load, run,
-  call a routine, the I/O record) and the bare 64K machine.
-* ``emu.trs80`` -- the Model I: memory map, I/O bus, clock; composes the CPU.
-* ``emu.debugger`` -- the debugger core (breakpoints, steps, stops), no UI.
-* ``emu.commands`` -- the ``mm5`` subcommands, one module each.
-
-Peripherals that plug into the I/O bus live in the top-level ``peripherals``
-package; the assembler lives in ``tools``.
+* ``emu.commands``, ``emu.ui``, ``emu.cli`` -- the faces: mm5's subcommands,
+  the monitor and the lab;
+* ``emu.minimover`` -- the MiniMover-5 / ARMBASIC application;
+* ``emu.basic`` -- Level II BASIC (the arm reaches it only through a host);
+* (the top-level ``peripherals`` and ``tools`` packages: the hardware on the
+  I/O bus, and the assembler family);
+* ``emu.debugger``, ``emu.tracing``, ``emu.cpm`` -- the debugger core, traces,
+  CP/M for the exercisers;
+* ``emu.trs80`` -- the Model I: memory map, I/O bus, clock; composes the CPU;
+* ``emu.machine``, ``emu.scheduler`` -- the machine protocol every machine
+  offers (load, run, call a routine, the I/O record), the bare 64K machine
+  and the T-state event heap;
+* ``emu.z80`` -- the Z-80 CPU; it knows nothing of the TRS-80 and reaches
+  the world only through its bus interface (``emu.z80.bus``);
+* ``emu.common`` -- errors, files written whole, number arguments, progress.
 
 The public API is importable from here (docs/api.md)::
 
