@@ -32,7 +32,6 @@ from typing import Callable, Sequence
 from emu.minimover import driver_model as dm
 from emu.trs80.clock import CLOCK_HZ, tstates_to_ms
 from peripherals.minimover import MOTOR_COUNT, SHOULDER, TABLE_3
-from emu.minimover.armbasic import StepRunner
 
 DEFAULT_DELAYS = (0, 10, 20, 30, 50, 75, 100, 150, 200, 500, 1000)
 DEFAULT_CONTS = (1, 2, 5, 10, 23, 64, 126, 228, 433, 1000, 10000, 65535, 0)
@@ -60,6 +59,15 @@ def motor_intervals(call, motor: int) -> list[int]:
     return dm.step_intervals(call.events["tstate"][call.events["motor"] == motor])
 
 
+def _step_runner(*args, **kwargs):
+    """A StepRunner (emu.minimover.armbasic)."""
+    # start-up: `mm5 --help` imports this module for the sweep's defaults; the
+    # machine (numpy, the CPU) is imported only when a measurement runs
+    from emu.minimover.armbasic import StepRunner
+
+    return StepRunner(*args, **kwargs)
+
+
 class Bench:
     """One runner per load condition, calls alternating in sign so the arm
     goes back and forth instead of walking into an end stop."""
@@ -72,7 +80,7 @@ class Bench:
 
     def call(self, counts, cont, load="none"):
         if load not in self._runners:
-            self._runners[load] = StepRunner(self.arm_number, load_address=self.load_address,
+            self._runners[load] = _step_runner(self.arm_number, load_address=self.load_address,
                                              load_condition=load)
             self._sign[load] = 1
         runner = self._runners[load]
@@ -164,14 +172,14 @@ def measure_all(delays: Sequence[int] = DEFAULT_DELAYS, conts: Sequence[int] = D
         intercept, slope = dm.linear_fit([p[0] for p in pts], [p[1] for p in pts])
         motor_fit = {"intercept_tstates": intercept, "slope_tstates_per_motor": slope}
     # 4. Figure 29, on a fresh machine (PHASE 0, the arm at its start pose)
-    fresh = StepRunner(arm_number)
+    fresh = _step_runner(arm_number)
     fig29 = fresh.step(FIGURE_29_DELAY, *FIGURE_29_STEPS)
     tick()
     fig29_intervals = motor_intervals(fig29, 0)
     histogram = {}
     for value in fig29_intervals:
         histogram[value] = histogram.get(value, 0) + 1
-    first_write = StepRunner(arm_number).step(0, 1)
+    first_write = _step_runner(arm_number).step(0, 1)
     tick()
     # 5. Table 3
     table3 = []

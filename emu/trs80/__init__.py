@@ -4,10 +4,8 @@
 the Bus the CPU sees), ``IOBus`` (iobus.py), the keyboard (keyboard.py), the
 screen (video.py) and the T-state ``EventScheduler`` (scheduler.py) that
 drives the Expansion Interface's heartbeat.  ``CLOCK_HZ`` is in clock.py.
+
+Import the names from their modules (``from emu.trs80.model1 import
+Model1``): this package's ``__init__`` imports nothing, so that reading a
+/CMD header (cmdfile.py) or the clock does not build the CPU.
 """
-
-from emu.trs80.clock import CLOCK_HZ, HEARTBEAT_TSTATES
-from emu.trs80.iobus import IOBus
-from emu.trs80.model1 import Model1
-
-__all__ = ["CLOCK_HZ", "HEARTBEAT_TSTATES", "IOBus", "Model1"]
