@@ -1,11 +1,11 @@
 """One machine protocol: what every emulated machine offers its users.
 
 A *machine* composes a :class:`emu.z80.cpu.Z80`, the Bus it is attached to
-and an :class:`emu.trs80.scheduler.EventScheduler` of the things that happen
+and an :class:`emu.scheduler.EventScheduler` of the things that happen
 on their own.  Two implement it: :class:`BareMachine` (the CPU on 64K of flat
 RAM, an open I/O bus) and :class:`emu.trs80.model1.Model1`.  Everything above
 them -- ``mm5 run``/``trace``, the debugger (emu/debugger.py), the @STEP
-runner (emu/armbasic.py) and the CP/M harness (emu/cpm.py) -- talks to a
+runner (emu/minimover/armbasic.py) and the CP/M harness (emu/cpm.py) -- talks to a
 machine only through this protocol:
 
 ``cpu``, ``bus`` (the Bus; ``bus.memory`` is the 64K the CPU reads)
@@ -47,9 +47,11 @@ from __future__ import annotations
 
 from typing import Iterable, NamedTuple
 
-from emu.errors import BudgetExceeded, UserError
+from emu.common.errors import BudgetExceeded, UserError
 from emu.z80 import isa
+from emu.scheduler import EventScheduler
 from emu.z80.bus import MEMORY_SIZE, FlatBus
+from emu.z80.cpu import Z80
 
 HALT_OPCODE = 0x76
 #: HALT's own T-states: its M1 in the instruction spec (SingleStepTests 76: 4 cycles).
@@ -78,7 +80,7 @@ class Machine:
 
     cpu = None
     bus = None
-    scheduler = None    # an emu.trs80.scheduler.EventScheduler
+    scheduler = None    # an emu.scheduler.EventScheduler
 
     # -- loading ------------------------------------------------------------------------
     def load(self, addr: int, data: bytes | bytearray) -> None:
@@ -283,10 +285,8 @@ class BareMachine(Machine):
 
     def __init__(self, blocks: Iterable[tuple[int, bytes]] = (), entry: int | None = None,
                  sp: int | None = None, io_read=None, cpu_class=None) -> None:
-        from emu.trs80.scheduler import EventScheduler
-
         if cpu_class is None:
-            from emu.z80.cpu import Z80 as cpu_class
+            cpu_class = Z80
         self.bus = FlatBus(io_read)
         self.memory = self.bus        # as Model1.memory: the Bus (memory.memory is the 64K)
         self.cpu = cpu_class(self.bus)

@@ -1,5 +1,8 @@
 """mm5 close: ARMBASIC's @CLOSE on the emulated Model I."""
 
+# start-up: this module imports the library inside its functions, so that
+# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
+
 from emu.commands import _armbasic_cli as cli
 
 NAME = "close"
@@ -19,7 +22,7 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from emu.keyscript import parse_key_script
+    from emu.minimover.keyscript import parse_key_script
     delay = cli.parse_delay(args)
     keys = None if args.keys is None else parse_key_script(args.keys)
     return cli.run_one(args, lambda session: session.close(delay, keys=keys))

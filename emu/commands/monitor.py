@@ -6,6 +6,9 @@ Thin: build the session (shared with ``mm5 lab``), then hand it to
 
 from __future__ import annotations
 
+# start-up: this module imports the library inside its functions, so that
+# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
+
 NAME = "monitor"
 HELP = """A debugger prompt on a program or on the Table 17 driver prepared for an @STEP:
   mm5 monitor --step 50 21 3        (break 'line 140', continue, step, card, arm ...)
@@ -14,7 +17,7 @@ HELP = """A debugger prompt on a program or on the Table 17 driver prepared for 
 
 def add_arguments(parser) -> None:
     from emu.commands.lab import add_arguments as add_session_arguments
-    from emu.numbers import tstates_arg
+    from emu.common.numbers import tstates_arg
 
     add_session_arguments(parser)
     # the lab's server options do not apply here
@@ -32,7 +35,7 @@ def add_arguments(parser) -> None:
 
 def run(args) -> int:
     from emu.commands.lab import build_session
-    from emu.errors import UserError
+    from emu.common.errors import UserError
     from emu.ui.monitor import run_monitor
 
     session = build_session(args)

@@ -1,5 +1,8 @@
 """mm5 set: ARMBASIC's @SET (manual mode) on the emulated Model I."""
 
+# start-up: this module imports the library inside its functions, so that
+# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
+
 from emu.commands import _armbasic_cli as cli
 
 NAME = "set"
@@ -18,7 +21,7 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from emu.keyscript import parse_key_script
+    from emu.minimover.keyscript import parse_key_script
     delay = cli.parse_delay(args)
     keys = None if args.keys is None else parse_key_script(args.keys)
     return cli.run_one(args, lambda session: session.set(delay, keys=keys))

@@ -1,7 +1,7 @@
 """``mm5 timing``: the claim of VII-A -- "Delay = 1.2 + 0.03 D (milliseconds)"
 -- measured on the original Table 17 bytes.
 
-A thin face over :mod:`emu.timing_experiment` (what is measured and how is
+A thin face over :mod:`emu.minimover.timing_experiment` (what is measured and how is
 described there; docs/timing.md explains the numbers from the instruction
 timings): parse the sweeps, run the experiment with a progress line on a
 terminal, render the report, the JSON or the plot.
@@ -9,14 +9,17 @@ terminal, render the report, the JSON or the plot.
 
 from __future__ import annotations
 
+# start-up: this module imports the library inside its functions, so that
+# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
+
 import argparse
 import json
 import os
 import re
 import sys
 
-from emu.files import output_path
-from emu.timing_experiment import DEFAULT_CONTS, DEFAULT_DELAYS, DEFAULT_STEPS, TABLE_3_STEPS
+from emu.common.files import output_path
+from emu.minimover.timing_experiment import DEFAULT_CONTS, DEFAULT_DELAYS, DEFAULT_STEPS, TABLE_3_STEPS
 
 NAME = "timing"
 HELP = """Measure VII-A's step period 1.2 + 0.03 D ms on the emulated Table 17 driver (D and CONT sweeps, 1-6 motors, Table 3):
@@ -40,13 +43,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _user_error(message):
-    from emu.errors import UserError
+    from emu.common.errors import UserError
     return UserError(message)
 
 
 def parse_int_list(text: str | None, default, option: str, lo: int, hi: int) -> list[int]:
     """'0,50,100' (or blanks between) through the one number reader: 7EH, 0x7E too."""
-    from emu.numbers import parse_signed_int
+    from emu.common.numbers import parse_signed_int
 
     if text is None:
         return list(default)
@@ -68,8 +71,8 @@ def parse_int_list(text: str | None, default, option: str, lo: int, hi: int) -> 
 # --------------------------------------------------------------------------- reporting
 
 def report_text(results) -> str:
-    from emu import driver_model as dm
-    from emu.timing_experiment import all_agree
+    from emu.minimover import driver_model as dm
+    from emu.minimover.timing_experiment import all_agree
     from emu.trs80.clock import tstates_to_ms
 
     model = results["model"]
@@ -165,40 +168,6 @@ def report_text(results) -> str:
     return "\n".join(out) + "\n"
 
 
-def plot(results, path) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from emu import driver_model as dm
-    from emu.files import save_figure
-
-    rows = results["delay_sweep"]
-    ds = [r["delay"] for r in rows]
-    fig, (ax, diff) = plt.subplots(2, 1, figsize=(8, 7.5), sharex=True)
-    span = range(0, max(ds) + 1, max(1, max(ds) // 200))
-    ax.plot(list(span), [dm.manual_delay_ms(d) for d in span], "k--", linewidth=1,
-            label="VII-A: 1.2 + 0.03 D ms")
-    diff.axhline(0.0, color="k", linestyle="--", linewidth=1)
-    for s in range(1, 7):
-        pts = [(r["delay"], r["by_motors"][s]["ms"]) for r in rows
-               if r["by_motors"][s]["ms"] is not None]
-        label = f"measured, {s} motor{'s' if s > 1 else ''} per pass"
-        line, = ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", markersize=3,
-                        linewidth=0.8, label=label)
-        diff.plot([p[0] for p in pts], [1000 * (p[1] - dm.manual_delay_ms(p[0])) for p in pts],
-                  "o-", markersize=3, linewidth=0.8, color=line.get_color(), label=label)
-    ax.set_ylabel("step period, ms")
-    ax.set_title("Table 17 on the emulated Model I: measured step period vs VII-A")
-    ax.legend(fontsize="small")
-    ax.grid(True, alpha=0.3)
-    diff.set_xlabel(f"ARMBASIC delay D ({dm.cont_rule_text(1)})")
-    diff.set_ylabel("measured - (1.2 + 0.03 D) ms, us")
-    diff.grid(True, alpha=0.3)
-    fig.tight_layout()
-    save_figure(fig, path)
-
-
 def _jsonable(value):
     if isinstance(value, dict):
         return {str(k): _jsonable(v) for k, v in value.items()}
@@ -208,8 +177,12 @@ def _jsonable(value):
 
 
 def run(args) -> int:
-    from emu import driver_model as dm
-    from emu.errors import UserError
+    # start-up: the emulator is imported only once a run is asked for (mm5 --help)
+    from emu.common.progress import Progress
+    from emu.minimover.step_analysis import plot_measured_period_vs_delay, require_matplotlib
+    from emu.minimover.timing_experiment import measure_all
+    from emu.minimover import driver_model as dm
+    from emu.common.errors import UserError
 
     delays = parse_int_list(args.delays, DEFAULT_DELAYS, "--delays", 0, dm.max_delay(1))
     conts = parse_int_list(args.conts, DEFAULT_CONTS, "--conts", 0, 0xFFFF)
@@ -226,10 +199,7 @@ def run(args) -> int:
         if not os.path.isdir(folder):
             raise UserError(f"--plot {args.plot}: folder {folder} does not exist")
     if args.plot is not None:
-        from emu.step_analysis import require_matplotlib
         require_matplotlib("--plot")
-    from emu.progress import Progress
-    from emu.timing_experiment import measure_all
 
     with Progress("mm5 timing", 0, unit=" measurements", quiet=args.quiet) as bar:
         def progress(done, total):
@@ -242,7 +212,7 @@ def run(args) -> int:
     else:
         sys.stdout.write(report_text(results))
     if args.plot:
-        plot(results, args.plot)
+        plot_measured_period_vs_delay(results, args.plot)
         if not args.json:
             print(f"plot -> {args.plot}")
     return 0
