@@ -63,6 +63,8 @@ import time
 import types
 from dataclasses import dataclass
 
+import numpy
+
 from emu.z80 import handlers as _handlers
 from emu.z80 import isa
 
@@ -1774,7 +1776,6 @@ class BlockCache:
             direct[lo:hi] = b"\x01" * (hi - lo)
         for x in self.owners:
             direct[x] = 0
-        import numpy
         pairs = numpy.frombuffer(direct, numpy.uint8)
         self.direct2[:0xFFFF] = (pairs[:0xFFFF] & pairs[1:0x10000]).tobytes()
         self.direct2[0xFFFF] = 0
@@ -1799,7 +1800,6 @@ class BlockCache:
             return
         if not self.live:
             return
-        import numpy
         changed = numpy.flatnonzero(
             (numpy.frombuffer(memory, numpy.uint8) != numpy.frombuffer(self.shadow, numpy.uint8))
             & (numpy.frombuffer(self.code_map, numpy.uint8) != 0))
