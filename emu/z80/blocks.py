@@ -65,6 +65,7 @@ from dataclasses import dataclass
 
 import numpy
 
+from emu.z80 import effects as _effects
 from emu.z80 import handlers as _handlers
 from emu.z80 import isa
 
@@ -324,8 +325,10 @@ def _decode(memory, addr: int, read_hooks: bool) -> Instruction:
     table, base, toff, tadd = "base", addr, 0, 0
     ins.addrs.append(addr)
     opcode = memory[addr]
+    effects = _effects.Effects()
     while True:
         _mnemonic, body, _params = _TEMPLATES[(table, opcode)]
+        effects = effects | _effects.EFFECTS[(table, opcode)]
         m = _DISPATCH.fullmatch(body)
         if m:
             pre = m["pre"].strip("\n")
@@ -355,7 +358,11 @@ def _decode(memory, addr: int, read_hooks: bool) -> Instruction:
                  for t, b, off in ins.frags]
     last = ins.frags[-1][0]
     ins.text = "\n".join(t for t, _ in ins.frags)
-    ins.callout = bool(_CALLOUT.search(ins.text))
+    # it calls out of the CPU: a port, a memory write (write_slow: the bus,
+    # code), a data read where the bus has hooks (its effects, from the templates)
+    ins.callout = (effects.port_reads or effects.port_writes or effects.memory_writes
+                   or (read_hooks and effects.memory_reads))
+    assert ins.callout == bool(_CALLOUT.search(ins.text)), ins.text
     # Where control goes is the spec's (isa: Encoding.flow, the target from
     # the instruction's bytes); the text only gives the statements to keep.
     entry = isa.TABLE_ENTRIES[table][opcode]
@@ -365,7 +372,7 @@ def _decode(memory, addr: int, read_hooks: bool) -> Instruction:
     if control in (isa.FLOW_CALL, isa.FLOW_CALL_CONDITIONAL) and ins.mnemonic:
         ins.return_address = (addr + entry.encoding.length) & 0xFFFF
     lines = last.split("\n")
-    if "stop = -1" in ins.text:
+    if effects.stops:
         return ins              # it may end the run (EI, HALT, RETN/RETI): the block ends with it
     tstates = int(_RETURN.fullmatch(lines[-1])[2])      # T-states of the way that falls through
     if control == isa.FLOW_RETURN:
