@@ -67,7 +67,8 @@ import numpy
 
 from emu.z80 import effects as _effects
 from emu.z80 import handlers as _handlers
-from emu.z80 import isa
+from emu.z80 import ir, isa
+from emu.z80.passes import known_pairs, sink_wz, virtual_sp
 
 #: The passes a block's code goes through, in the order they run (each can
 #: be switched off in BlockOptions.passes):
@@ -845,7 +846,14 @@ def _signature(steps: list[Step]) -> tuple:
 
 def block_source(start: int, instrs, loop_allowed: bool, options: BlockOptions = DEFAULT_OPTIONS) -> str:
     """The Python source of ``def blk():`` running ``instrs`` from ``start``
-    (a Block from block_instructions, or a plain list: one straight path)."""
+    (a Block from block_instructions, or a plain list: one straight path):
+    block_ir written out."""
+    return ir.unparse(block_ir(start, instrs, loop_allowed, options))
+
+
+def block_ir(start: int, instrs, loop_allowed: bool, options: BlockOptions = DEFAULT_OPTIONS) -> list:
+    """The body of ``def blk():`` as IR statements (emu/z80/ir.py), through
+    the IR passes that ``options`` turns on."""
     tree = getattr(instrs, "tree", None)
     if tree is None:
         tree = [Step(ins) for ins in instrs]
@@ -1083,425 +1091,30 @@ def _emit_final(out: list, last: Instruction, ind: str, pre_total: int, n: int, 
 
 
 # ---------------------------------------------------------------------------
-# Passes over a block's statements, after the paths are written out
+# Passes over the block IR, after the paths are written out
 # ---------------------------------------------------------------------------
 #
 # block_source writes each path's instructions out as the templates give
-# them; three passes then rewrite the whole block, each along the paths of
-# its tree (a nested body is a fork's arm or a rare branch such as a write
-# off the direct path):
-#   _virtual_sp   SP as the cell plus an offset known on the path,
-#   _known_pairs  register pairs set to literals folded, EA not recomputed,
-#   _sink_wz      WZ stored only where it can be seen.
-# They share one parse of the source into statements (_statements).
+# them; the block is then parsed once into statement objects (emu/z80/ir.py)
+# and three passes rewrite it, each a function from that form to that form
+# in a module of its own (emu/z80/passes/), along the paths of its tree (a
+# nested body is a fork's arm or a rare branch such as a write off the
+# direct path):
+#   virtual_sp   SP as the cell plus an offset known on the path,
+#   known_pairs  register pairs set to literals folded, EA not recomputed,
+#   sink_wz      WZ stored only where it can be seen.
+# The block is compiled from the IR's ast (block_source writes it out as text).
 
-_EXIT_STATEMENT = re.compile(r"(?:return\b.*|continue)")
-_INLINE_COMPOUND = re.compile(r"(?P<head>(?:if|elif|else|while)\b[^:]*:) (?P<body>.+)")
-_ASSIGNED_ANYWHERE = re.compile(r"(?<![\w.\]])([A-Za-z_]\w*(?:, [A-Za-z_]\w*)*) (?:[-+&|^]|<<|>>)?=(?!=)")
-_PLAIN_ASSIGNMENT = re.compile(r"(?P<targets>(?:[A-Za-z_]\w*(?:, [A-Za-z_]\w*)* = )+)(?P<value>[^=]+|.*\S)")
-
-
-def _assigned(text: str) -> set:
-    """Every name ``text`` assigns (augmented assignments too)."""
-    names = set()
-    for m in _ASSIGNED_ANYWHERE.finditer(text):
-        names.update(m[1].split(", "))
-    return names
+_IR_PASSES = (("virtual_sp", virtual_sp.run), ("known_pairs", known_pairs.run), ("sink_wz", sink_wz.run))
 
 
-class _Statement:
-    """A statement of block source: ``head`` and, for a compound one, its
-    ``body`` (a one-line ``if x: y`` has a body of one, ``inline``).  Its
-    summaries (the names it assigns, whether it calls out or names WZ) are
-    worked out once, when first asked."""
-
-    __slots__ = ("indent", "head", "body", "inline", "_assigned", "_found")
-
-    def __init__(self, indent: str, head: str, body=None, inline: bool = False):
-        self.indent, self.head, self.body, self.inline = indent, head, body, inline
-        self._assigned = None
-        self._found = {}
-
-    def lines(self, out: list | None = None) -> list[str]:
-        out = [] if out is None else out
-        if self.body is None:
-            out.append(self.indent + self.head)
-        elif self.inline:
-            out.append(self.indent + self.head + " " + self.body[0].head)
-        else:
-            out.append(self.indent + self.head)
-            for statement in self.body:
-                statement.lines(out)
-        return out
-
-    def contains(self, pattern: re.Pattern) -> bool:
-        """Whether ``pattern`` is found in it anywhere (its head or any nested statement)."""
-        found = self._found.get(pattern)
-        if found is None:
-            found = self._found[pattern] = (pattern.search(self.head) is not None or any(
-                statement.contains(pattern) for statement in self.body or ()))
-        return found
-
-    @property
-    def calls_out(self) -> bool:
-        return self.contains(_CALLOUT)
-
-    @property
-    def mentions_wz(self) -> bool:
-        return self.contains(_WZ_MENTION)
-
-    @property
-    def assigned(self) -> set:
-        if self._assigned is None:
-            names = _assigned(self.head) if self.body is None else set()
-            for statement in self.body or ():
-                names |= statement.assigned
-            self._assigned = names
-        return self._assigned
-
-
-def _statements(lines: list[str], begin: int, end: int) -> list[_Statement]:
-    out = []
-    i = begin
-    while i < end:
-        line = lines[i]
-        text = line.lstrip()
-        depth = len(line) - len(text)
-        j = i + 1
-        while j < end and len(lines[j]) - len(lines[j].lstrip()) > depth:
-            j += 1
-        if j > i + 1:
-            out.append(_Statement(line[:depth], text, _statements(lines, i + 1, j)))
-        else:
-            inline = _INLINE_COMPOUND.fullmatch(text) if text[:2] in ("if", "el", "wh") else None
-            if inline:
-                out.append(_Statement(line[:depth], inline["head"],
-                                      [_Statement(line[:depth] + "    ", inline["body"])], inline=True))
-            else:
-                out.append(_Statement(line[:depth], text))
-        i = j
-    return out
-
-
-def _post_passes(source: str, options: BlockOptions) -> str:
-    """``source`` through the passes that are on."""
-    if not (options.on("virtual_sp") or options.on("known_pairs") or options.on("sink_wz")):
-        return source
-    lines = source.split("\n")
-    body = _statements(lines, 0, len(lines))
-    if options.on("virtual_sp"):
-        try:
-            body = _virtual_sp(body, 0)[0]
-        except _NoVirtualSp:
-            pass
-    if options.on("known_pairs"):
-        body = _known_pairs(body, _Facts())
-    if options.on("sink_wz"):
-        _sink_wz(body)
-    out: list[str] = []
-    for statement in body:
-        statement.lines(out)
-    return "\n".join(out)
-
-
-# SP as the cell plus an offset --------------------------------------------
-
-_SP_STEP = re.compile(r"sp = \(sp (?P<op>[+-]) (?P<n>\d+)\) & 0xFFFF")
-_SP_ASSIGNED = re.compile(r"^(?:[A-Za-z_]\w* = )*sp = ")
-_SP_SUB_MASKED = re.compile(r"\[\(sp (?P<op>[+-]) (?P<n>\d+)\) & 0xFFFF\]")
-_SP_SUB_PLAIN = re.compile(r"\[sp (?P<op>[+-]) (?P<n>\d+)\]")
-_SP_SUB = re.compile(r"\[sp\]")
-_SP_MASKED = re.compile(r"\(sp (?P<op>[+-]) (?P<n>\d+)\) & 0xFFFF")
-_SP_BARE = re.compile(r"(?<![\w.])sp(?!\w)")
-
-
-def _sp_plus(j: int, name: str = "SP_") -> str:
-    """``name + j`` as source (``name`` alone for 0)."""
-    return name if j == 0 else f"{name} + {j}" if j > 0 else f"{name} - {-j}"
-
-
-def _sp_index(j: int) -> str:
-    """The subscript for memory at SP + j where the SP cell is in 0..FFFFH
-    and j is a small offset: a negative index wraps as the address does
-    (the 64K arrays index from the end), so only j > 0 needs the mask."""
-    return _sp_plus(j) if j <= 0 else f"({_sp_plus(j)}) & 0xFFFF"
-
-
-def _sp_at(text: str, k: int) -> str:
-    """``text`` reading SP where SP is the cell plus ``k``."""
-    if k == 0 or "sp" not in text:
-        return text
-
-    def signed(m) -> int:
-        return k + (int(m["n"]) if m["op"] == "+" else -int(m["n"]))
-    text = _SP_SUB_MASKED.sub(lambda m: f"[{_sp_index(signed(m))}]", text)
-    text = _SP_SUB_PLAIN.sub(lambda m: f"[{_sp_index(signed(m))}]", text)
-    text = _SP_SUB.sub(f"[{_sp_index(k)}]", text)
-    text = _SP_MASKED.sub(lambda m: "SP_" if signed(m) == 0 else f"({_sp_plus(signed(m))}) & 0xFFFF", text)
-    text = _SP_BARE.sub(f"(({_sp_plus(k)}) & 0xFFFF)", text)
-    return text.replace("SP_", "sp")
-
-
-def _sp_write_back(indent: str, k: int) -> _Statement:
-    return _Statement(indent, f"sp = ({_sp_plus(k, 'sp')}) & 0xFFFF")
-
-
-class _NoVirtualSp(Exception):
-    """A block whose SP use _virtual_sp does not follow: kept as it was."""
-
-
-def _virtual_sp(body: list[_Statement], k: int):
-    """The block with SP held as the cell plus a per-path compile-time
-    offset: ``sp = (sp - 2) & 0xFFFF`` of a PUSH or CALL and ``+ 2`` of a
-    POP or RET change the offset instead of the cell, and SP reads use it
-    (``memory[sp - 3]``).  The cell is brought up to date (written back)
-    before every exit, every pass's ``continue``, and every statement that
-    calls out of the CPU, so the bus, devices and the debugger always see
-    the true SP; a nested body that falls through with another offset
-    writes the difference back at its end.  Exact as the plain form: the
-    cell stays in 0..FFFFH, so an index SP + j with j < 0 wraps as the
-    address does (the 64K arrays count from the end), and j > 0 keeps its
-    mask.  ``body`` is one level with SP = cell + ``k`` on entry: (new
-    statements, the offset at its end, whether it ends in an exit)."""
-    out: list[_Statement] = []
-    ends = False
-    for statement in body:
-        indent, text = statement.indent, statement.head
-        ends = False
-        if statement.body is not None and not statement.inline:     # compound
-            if text.startswith("while") and k:
-                out.append(_sp_write_back(indent, k))
-                k = 0
-            inner, k_inner, inner_ends = _virtual_sp(statement.body, k)
-            if not inner_ends and k_inner != k:
-                inner.append(_sp_write_back(statement.body[0].indent, k_inner - k))
-            out.append(_Statement(indent, _sp_at(text, k), inner))
-            continue
-        if statement.inline:                    # a one-line compound statement: reads only
-            inner_text = statement.body[0].head
-            if (_SP_ASSIGNED.match(inner_text) or _EXIT_STATEMENT.fullmatch(inner_text)
-                    or _SP_STEP.fullmatch(inner_text)):
-                raise _NoVirtualSp(text)
-            if k and _CALLOUT.search(inner_text):
-                # the call needs the true SP: the body on lines of its own
-                inner_indent = indent + "    "
-                out.append(_Statement(indent, _sp_at(text, k), [
-                    _sp_write_back(inner_indent, k), _Statement(inner_indent, inner_text),
-                    _sp_write_back(inner_indent, -k)]))
-            else:
-                out.append(_Statement(indent, _sp_at(text, k),
-                                      [_Statement(statement.body[0].indent, _sp_at(inner_text, k))], inline=True))
-            continue
-        if _EXIT_STATEMENT.fullmatch(text):
-            if k:
-                out.append(_sp_write_back(indent, k))
-            out.append(statement)
-            ends = True
-            continue
-        step = _SP_STEP.fullmatch(text)
-        if step:
-            k += int(step["n"]) if step["op"] == "+" else -int(step["n"])
-            continue
-        if k and _CALLOUT.search(text):
-            out.append(_sp_write_back(indent, k))
-            k = 0
-        assigned = _SP_ASSIGNED.match(text)
-        if assigned:
-            out.append(_Statement(indent, text[:assigned.end()] + _sp_at(text[assigned.end():], k)))
-            k = 0
-            continue
-        out.append(_Statement(indent, _sp_at(text, k)) if k else statement)
-    return out, k, ends
-
-
-# Register pairs known along a path ----------------------------------------
-
-_PAIR_OF = {"b": "c", "d": "e", "h": "l"}
-_PAIR_TEXT = re.compile(r"(?P<hi>[bdh]) << 8 \| (?P<lo>[cel])")
-_PAIR_PAREN = re.compile(r"\((?P<hi>[bdh]) << 8 \| (?P<lo>[cel])\)")
-_COMPOUND = re.compile(r"(?:if|elif|else|while)\b")
-_LITERAL = re.compile(r"\d+")
-_REGISTERS = frozenset("abcdehl")
-
-
-class _Facts:
-    """What a path knows at a statement: registers holding literals, and
-    the text of the value EA holds (while neither EA nor a name in it is
-    assigned)."""
-
-    __slots__ = ("known", "ea")
-
-    def __init__(self, known=None, ea=None):
-        self.known = dict(known or {})
-        self.ea = ea
-
-    def copy(self) -> "_Facts":
-        return _Facts(self.known, self.ea)
-
-    def forget(self, names) -> None:
-        for name in names:
-            self.known.pop(name, None)
-            if self.ea is not None and (name == "ea" or _word(name).search(self.ea)):
-                self.ea = None
-
-    def fold(self, text: str, whole: bool = False) -> str:
-        if not self.known or "<< 8 |" not in text:
-            return text
-
-        def value(m):
-            hi, lo = m["hi"], m["lo"]
-            if _PAIR_OF[hi] == lo and hi in self.known and lo in self.known:
-                return str(self.known[hi] << 8 | self.known[lo])
-            return m[0]
-        return (_PAIR_TEXT if whole else _PAIR_PAREN).sub(value, text)
-
-
-def _known_pairs(body: list[_Statement], facts: _Facts) -> list[_Statement]:
-    """The block with ``(h << 8 | l)`` (BC, DE too; also ``h << 8 | l`` as a
-    whole assigned value) replaced by its value where the path set both
-    registers to literals before (LD HL,nn; LD H,n; EX DE,HL carries them),
-    and a statement ``ea = v`` dropped where EA already holds v on the path.
-    A fact is forgotten at every assignment to its names, at any depth of
-    a nested statement; nothing is known at the top of a loop; every fact
-    is forgotten at a call out of the CPU (nothing there writes a register,
-    but nothing needs to be trusted)."""
-    out: list[_Statement] = []
-    facts = facts.copy()
-    for statement in body:
-        indent, text = statement.indent, statement.head
-        if statement.body is not None:          # compound, or one line of it
-            if statement.inline:
-                if statement.calls_out:
-                    out.append(statement)
-                    facts = _Facts()
-                    continue
-                inner = statement.body[0]
-                out.append(_Statement(indent, facts.fold(text), [_Statement(inner.indent, facts.fold(inner.head))],
-                                      inline=True))
-            else:
-                if _CALLOUT.search(text):
-                    facts = _Facts()
-                inner_facts = _Facts() if text.startswith("while") else facts
-                out.append(_Statement(indent, facts.fold(text), _known_pairs(statement.body, inner_facts)))
-                if statement.calls_out:
-                    facts = _Facts()
-            facts.forget(statement.assigned)
-            continue
-        if _CALLOUT.search(text):
-            out.append(statement)
-            facts = _Facts()
-            continue
-        m = _PLAIN_ASSIGNMENT.fullmatch(text)
-        if m is None:
-            out.append(_Statement(indent, facts.fold(text)))
-            facts.forget(statement.assigned)
-            continue
-        targets = m["targets"].split(" = ")[:-1]
-        value = facts.fold(m["value"], whole=_PAIR_TEXT.fullmatch(m["value"]) is not None)
-        if targets == ["ea"] and facts.ea == value:
-            continue                            # EA holds it already
-        out.append(_Statement(indent, " = ".join(targets) + " = " + value))
-        before = dict(facts.known)
-        facts.forget(statement.assigned)
-        names = [t.split(", ") for t in targets]
-        values = value.split(", ")
-        if len(names) == 1 and len(names[0]) == len(values) > 1:
-            # d, e, h, l = h, l, d, e (EX DE,HL): what is known goes along
-            for name, v in zip(names[0], values):
-                v = v.strip()
-                literal = before.get(v) if v in _REGISTERS else int(v) if _LITERAL.fullmatch(v) else None
-                if name in _REGISTERS and literal is not None:
-                    facts.known[name] = literal
-        elif _LITERAL.fullmatch(value):
-            for group in names:
-                if len(group) == 1 and group[0] in _REGISTERS:
-                    facts.known[group[0]] = int(value)
-        if targets == ["ea"] and (_LITERAL.fullmatch(value) or _PAIR_TEXT.fullmatch(value)):
-            facts.ea = value
-    return out
-
-
-# WZ stored only where it can be seen --------------------------------------
-
-_WZ_STORE = re.compile(r"wz = (?P<value>[^=]+)")
-_WZ_MENTION = _MENTIONS["wz"]
-_CHAIN_MEMBER = re.compile(r"(?:elif\b|else\b)")
-
-
-def _ends_in_exit(body: list[_Statement]) -> bool:
-    return bool(body) and body[-1].body is None and _EXIT_STATEMENT.fullmatch(body[-1].head) is not None
-
-
-def _sink_wz(body: list[_Statement]) -> None:
-    """Each ``wz = v`` (v reading no WZ) moved down its path to just before
-    the first statement that can see WZ or change v: an exit (return,
-    continue), a read of WZ, an assignment to a name in v, a loop, or a
-    statement whose nested body does one of these where it is not sure to
-    leave the block.  A nested body that may be left is entered (the store
-    goes before each of its exits), and a path that sets WZ again first
-    drops it.  So the common path of a block stores WZ once, at the last
-    writer, and the rare exits (a write to code, a call out) each store
-    what WZ was there."""
-    i = 0
-    while i < len(body):
-        statement = body[i]
-        if statement.body is not None and not statement.inline:
-            _sink_wz(statement.body)
-        elif statement.body is None:
-            m = _WZ_STORE.fullmatch(statement.head)
-            if m and not _WZ_MENTION.search(m["value"]):
-                del body[i]
-                placed = _sink(body, i, statement, set(_NAME.findall(m["value"])), nested=False)
-                if placed is not None and placed <= i:
-                    i = placed + 1          # it went back where it was: go on after it
-                continue
-        i += 1
-
-
-def _sink(body: list[_Statement], i: int, store: _Statement, names: set, nested: bool):
-    """Place ``store`` on every continuation of body[i:]; the index it went
-    in at in this body (None: placed deeper, dropped, or past the end of a
-    nested body, whose parent goes on)."""
-    def put(at: int) -> int:
-        body.insert(at, _Statement(body[at].indent, store.head))
-        return at
-
-    def touches(statement: _Statement) -> bool:
-        return statement.mentions_wz or bool(statement.assigned & names)
-    while i < len(body):
-        statement = body[i]
-        if statement.body is None:
-            text = statement.head
-            if _EXIT_STATEMENT.fullmatch(text):
-                return put(i)
-            m = _PLAIN_ASSIGNMENT.fullmatch(text)
-            if (m and "wz" in m["targets"].split(" = ")[:-1] and not _WZ_MENTION.search(m["value"])
-                    and not statement.assigned & names - {"wz"}):
-                return None                 # WZ set again first: the store was dead here
-            if touches(statement):
-                return put(i)
-            i += 1
-            continue
-        # a compound statement with its elif/else members
-        j = i + 1
-        if statement.head.startswith("if"):
-            while j < len(body) and body[j].body is not None and _CHAIN_MEMBER.match(body[j].head):
-                j += 1
-        chain = body[i:j]
-        if statement.head.startswith("while") or any(
-                _WZ_MENTION.search(member.head)
-                or (member.inline and (touches(member) or _EXIT_STATEMENT.fullmatch(member.body[0].head)))
-                or (not member.inline and touches(member) and not _ends_in_exit(member.body))
-                for member in chain):
-            return put(i)
-        for member in chain:
-            if not member.inline:
-                _sink(member.body, 0, store, names, nested=True)
-        i = j
-    if nested:
-        return None
-    body.append(_Statement(store.indent, store.head))
-    return len(body) - 1
+def _post_passes(source: str, options: BlockOptions) -> list:
+    """``source`` as IR, through the IR passes that are on."""
+    body = ir.parse(source)
+    for name, run in _IR_PASSES:
+        if options.on(name):
+            body = run(body)
+    return body
 
 
 # Every closure cell of the core a block may use.
@@ -1509,7 +1122,6 @@ _BLOCK_CELLS = frozenset(_handlers._CELLS) | {
     "memory", "bus_read", "bus_write", "io_read", "io_write", "code_map", "invalidate", "run_singles",
     "direct", "direct2", "write_slow",
 }
-_NAME = re.compile(r"\b[A-Za-z_]\w*\b")
 
 _code_objects: dict[tuple, types.CodeType] = {}
 
@@ -1519,19 +1131,11 @@ def _compile_block(start: int, instrs: list[Instruction], loop_allowed: bool, ke
     code = _code_objects.get(key)
     if code is not None:
         return code
-    body = block_source(start, instrs, loop_allowed, options)
-    names = sorted(_BLOCK_CELLS & set(_NAME.findall(body)))
-    lines = ["def factory():"]
-    if names:
-        lines.append("    " + " = ".join(names) + " = None")
-    lines.append("    def blk():")
-    if names:
-        lines.append("        nonlocal " + ", ".join(names))
-    lines += ["        " + line for line in body.split("\n")]
-    lines.append("    return blk")
-    module = compile("\n".join(lines), f"<Z-80 block {start:04X}>", "exec")
-    factory = next(c for c in module.co_consts if isinstance(c, types.CodeType))
-    code = next(c for c in factory.co_consts if isinstance(c, types.CodeType))
+    body = block_ir(start, instrs, loop_allowed, options)
+    used = set()
+    for statement in body:
+        used |= statement.loads | statement.stores
+    code = ir.compile_function(body, "blk", sorted(_BLOCK_CELLS & used), f"<Z-80 block {start:04X}>")
     if len(_code_objects) >= MAX_CODE_OBJECTS:
         del _code_objects[next(iter(_code_objects))]
     _code_objects[key] = code

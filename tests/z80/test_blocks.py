@@ -547,7 +547,7 @@ def test_counted_loop_is_summarised_and_exact():
     memory = bytearray(0x10000)
     memory[ORG:ORG + len(program)] = program
     instrs = blocks.block_instructions(memory, ORG + 3)
-    assert "a counted loop" in blocks.block_source(ORG + 3, instrs, True)
+    assert "skip = " in blocks.block_source(ORG + 3, instrs, True)      # the summary's step
     states = []
     plain = blocks.DEFAULT_OPTIONS.without("summarise_loops")
     for engine, options in (("closures", None), ("blocks", None), ("blocks", plain)):

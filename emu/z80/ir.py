@@ -1,0 +1,365 @@
+"""A block's code as statement objects: the form the block passes work on.
+
+A block's source (emu/z80/blocks.py writes it from the handler templates) is
+parsed once with :mod:`ast` into a list of statements:
+
+* :class:`Assign` ``a = b = value`` (``targets``: names, or a tuple of names
+  ``d, e = e, d``), :class:`AugAssign` ``t += 4``;
+* :class:`Do` an expression run for what it does (a call: ``write_slow(ea, v)``,
+  ``io_write(port, a, t_base + t + 10)``);
+* :class:`Exit` ``return`` / ``continue`` (``kind``), the end of a path;
+* :class:`If` ``test``, ``body``, ``orelse`` (an ``elif`` is an If alone in
+  orelse), :class:`Loop` ``while True:`` and its body.
+
+Each statement answers what the passes ask (worked out from its ast, once):
+the names it loads and stores anywhere in it (``loads``, ``stores``),
+whether it calls out of the CPU (``calls_out``: the bus, a port, the
+invalidation of code) and whether a path leaves the block in it
+(``exits``).  Expressions stay ``ast`` nodes; passes build new statements
+rather than change one in place.  :func:`unparse` writes the list back as
+Python source (``ast.unparse``).
+"""
+
+from __future__ import annotations
+
+import ast
+import copy
+
+#: The calls that leave the CPU: the bus's hooks and write path, the ports,
+#: the invalidation of compiled code.
+CALLOUTS = frozenset(("bus_read", "bus_write", "io_read", "io_write", "invalidate", "write_slow"))
+#: The source location every node the IR makes gets, so the block compiles
+#: from its ast without a pass that fills locations in (the parsed nodes keep theirs).
+LOCATION = {"lineno": 1, "col_offset": 0, "end_lineno": 1, "end_col_offset": 0}
+
+
+class Stmt:
+    """One statement; subclasses say what it holds."""
+
+    __slots__ = ("_loads", "_stores", "_calls_out")
+
+    def expressions(self) -> list[ast.AST]:
+        """Its own expression nodes (not those of nested statements)."""
+        return []
+
+    def bodies(self) -> list[list["Stmt"]]:
+        """Its nested statement lists."""
+        return []
+
+    def _summarise(self) -> None:
+        loads, stores = set(), set()
+        calls = False
+        stack = list(self.expressions())
+        while stack:                    # ast.walk, without its generators (a block has thousands of nodes)
+            node = stack.pop()
+            kind = type(node)
+            if kind is ast.Name:
+                (stores if type(node.ctx) is ast.Store else loads).add(node.id)
+                continue
+            if kind is ast.Constant:
+                continue
+            if kind is ast.Call and type(node.func) is ast.Name and node.func.id in CALLOUTS:
+                calls = True
+            for field in node._fields:
+                value = getattr(node, field, None)
+                if type(value) is list:
+                    stack.extend(v for v in value if isinstance(v, ast.AST))
+                elif isinstance(value, ast.AST):
+                    stack.append(value)
+        if type(self) is AugAssign:
+            loads.add(self.target)
+            stores.add(self.target)
+        for body in self.bodies():
+            for statement in body:
+                loads |= statement.loads
+                stores |= statement.stores
+                calls = calls or statement.calls_out
+        self._loads, self._stores, self._calls_out = frozenset(loads), frozenset(stores), calls
+
+    @property
+    def loads(self) -> frozenset:
+        """Every name it reads, at any depth."""
+        try:
+            return self._loads
+        except AttributeError:
+            self._summarise()
+            return self._loads
+
+    @property
+    def stores(self) -> frozenset:
+        """Every name it assigns, at any depth."""
+        try:
+            return self._stores
+        except AttributeError:
+            self._summarise()
+            return self._stores
+
+    @property
+    def calls_out(self) -> bool:
+        try:
+            return self._calls_out
+        except AttributeError:
+            self._summarise()
+            return self._calls_out
+
+    def mentions(self, name: str) -> bool:
+        return name in self.loads or name in self.stores
+
+    @property
+    def exits(self) -> bool:
+        """Whether a path leaves the block (or goes round its loop) in it."""
+        return any(s.exits for body in self.bodies() for s in body)
+
+
+class Assign(Stmt):
+    """``targets[0] = targets[1] = ... = value``; a target is a name (str),
+    a tuple of names (tuple of str) or an element of an array (an
+    ast.Subscript: ``memory[ea]``)."""
+
+    __slots__ = ("targets", "value")
+
+    def __init__(self, targets, value: ast.expr) -> None:
+        self.targets = list(targets)
+        self.value = value
+
+    def target_names(self) -> list[str]:
+        out = []
+        for target in self.targets:
+            if isinstance(target, tuple):
+                out += list(target)
+            elif isinstance(target, str):
+                out.append(target)
+        return out
+
+    def expressions(self):
+        return [self.value] + [_target_node(t) for t in self.targets]
+
+    def __repr__(self) -> str:
+        return f"Assign({unparse([self])!r})"
+
+
+class AugAssign(Stmt):
+    """``target op= value``."""
+
+    __slots__ = ("target", "op", "value")
+
+    def __init__(self, target: str, op: ast.operator, value: ast.expr) -> None:
+        self.target, self.op, self.value = target, op, value
+
+    def expressions(self):
+        return [self.value]
+
+    def __repr__(self) -> str:
+        return f"AugAssign({unparse([self])!r})"
+
+
+class Do(Stmt):
+    """An expression statement (a call)."""
+
+    __slots__ = ("expr",)
+
+    def __init__(self, expr: ast.expr) -> None:
+        self.expr = expr
+
+    def expressions(self):
+        return [self.expr]
+
+    def __repr__(self) -> str:
+        return f"Do({unparse([self])!r})"
+
+
+class Exit(Stmt):
+    """``return [value]`` or ``continue``: where a path leaves the block (or
+    goes round its loop)."""
+
+    __slots__ = ("kind", "value")
+
+    def __init__(self, kind: str, value: ast.expr | None = None) -> None:
+        self.kind, self.value = kind, value
+
+    def expressions(self):
+        return [] if self.value is None else [self.value]
+
+    @property
+    def exits(self) -> bool:
+        return True
+
+    def __repr__(self) -> str:
+        return f"Exit({unparse([self])!r})"
+
+
+class If(Stmt):
+    __slots__ = ("test", "body", "orelse")
+
+    def __init__(self, test: ast.expr, body: list, orelse: list | None = None) -> None:
+        self.test, self.body, self.orelse = test, list(body), list(orelse or [])
+
+    def expressions(self):
+        return [self.test]
+
+    def bodies(self):
+        return [self.body, self.orelse]
+
+    def __repr__(self) -> str:
+        return f"If({ast.unparse(self.test)!r}, {len(self.body)} + {len(self.orelse)})"
+
+
+class Loop(Stmt):
+    """``while True:`` (the block's loop: a pass per round)."""
+
+    __slots__ = ("body",)
+
+    def __init__(self, body: list) -> None:
+        self.body = list(body)
+
+    def bodies(self):
+        return [self.body]
+
+    def __repr__(self) -> str:
+        return f"Loop({len(self.body)})"
+
+
+def _target_node(target) -> ast.expr:
+    if isinstance(target, ast.Subscript):
+        return target
+    if isinstance(target, tuple):
+        return ast.Tuple([ast.Name(n, ast.Store(), **LOCATION) for n in target], ast.Store(), **LOCATION)
+    return ast.Name(target, ast.Store(), **LOCATION)
+
+
+def _target(node: ast.expr):
+    if isinstance(node, ast.Name):
+        return node.id
+    if isinstance(node, ast.Tuple) and all(isinstance(e, ast.Name) for e in node.elts):
+        return tuple(e.id for e in node.elts)
+    if isinstance(node, ast.Subscript):
+        return node                 # memory[ea] = v: a store into an array
+    raise ValueError(f"a target the block IR does not hold: {ast.unparse(node)}")
+
+
+def from_ast(nodes: list[ast.stmt]) -> list[Stmt]:
+    out: list[Stmt] = []
+    for node in nodes:
+        if isinstance(node, ast.Assign):
+            out.append(Assign([_target(t) for t in node.targets], node.value))
+        elif isinstance(node, ast.AugAssign) and isinstance(node.target, ast.Name):
+            out.append(AugAssign(node.target.id, node.op, node.value))
+        elif isinstance(node, ast.Expr):
+            out.append(Do(node.value))
+        elif isinstance(node, ast.Return):
+            out.append(Exit("return", node.value))
+        elif isinstance(node, ast.Continue):
+            out.append(Exit("continue"))
+        elif isinstance(node, ast.If):
+            out.append(If(node.test, from_ast(node.body), from_ast(node.orelse)))
+        elif isinstance(node, ast.While) and isinstance(node.test, ast.Constant) and node.test.value is True \
+                and not node.orelse:
+            out.append(Loop(from_ast(node.body)))
+        else:
+            raise ValueError(f"a statement the block IR does not hold: {ast.unparse(node)}")
+    return out
+
+
+def to_ast(statements: list[Stmt]) -> list[ast.stmt]:
+    out: list[ast.stmt] = []
+    for s in statements:
+        if isinstance(s, Assign):
+            out.append(ast.Assign([_target_node(t) for t in s.targets], s.value, **LOCATION))
+        elif isinstance(s, AugAssign):
+            out.append(ast.AugAssign(ast.Name(s.target, ast.Store(), **LOCATION), s.op, s.value, **LOCATION))
+        elif isinstance(s, Do):
+            out.append(ast.Expr(s.expr, **LOCATION))
+        elif isinstance(s, Exit):
+            out.append(ast.Return(s.value, **LOCATION) if s.kind == "return" else ast.Continue(**LOCATION))
+        elif isinstance(s, If):
+            out.append(ast.If(s.test, to_ast(s.body) or [ast.Pass(**LOCATION)], to_ast(s.orelse), **LOCATION))
+        elif isinstance(s, Loop):
+            out.append(ast.While(ast.Constant(True, **LOCATION), to_ast(s.body) or [ast.Pass(**LOCATION)], [],
+                                 **LOCATION))
+        else:
+            raise TypeError(s)
+    return out
+
+
+def parse(source: str) -> list[Stmt]:
+    """Block source (statements at the top level) as IR."""
+    return from_ast(ast.parse(source).body)
+
+
+def compile_function(statements: list[Stmt], name_: str, cells: list[str], filename: str):
+    """The code object of ``def name_():`` running ``statements``, a closure
+    over ``cells`` (made inside a factory that declares them), compiled from
+    the ast (no source text)."""
+    loc = LOCATION
+    no_args = ast.arguments(posonlyargs=[], args=[], vararg=None, kwonlyargs=[], kw_defaults=[],
+                            kwarg=None, defaults=[])
+    inner = ([ast.Nonlocal(list(cells), **loc)] if cells else []) + (to_ast(statements) or [ast.Pass(**loc)])
+    outer = []
+    if cells:
+        outer.append(ast.Assign([ast.Name(c, ast.Store(), **loc) for c in cells], ast.Constant(None, **loc), **loc))
+    outer.append(ast.FunctionDef(name_, no_args, inner, [], None, None, **loc))
+    outer.append(ast.Return(ast.Name(name_, ast.Load(), **loc), **loc))
+    factory = ast.FunctionDef("factory", no_args, outer, [], None, None, **loc)
+    module = compile(ast.Module([factory], []), filename, "exec")
+    factory_code = next(c for c in module.co_consts if isinstance(c, type(module)))
+    return next(c for c in factory_code.co_consts if isinstance(c, type(module)))
+
+
+def unparse(statements: list[Stmt]) -> str:
+    """The IR as Python source."""
+    return ast.unparse(ast.Module(to_ast(statements), []))
+
+
+# Expressions the passes build ----------------------------------------------
+
+def name(identifier: str) -> ast.Name:
+    return ast.Name(identifier, ast.Load(), **LOCATION)
+
+
+def const(value: int) -> ast.Constant:
+    return ast.Constant(value, **LOCATION)
+
+
+def plus(identifier: str, j: int) -> ast.expr:
+    """``identifier + j`` (``identifier - |j|`` for j < 0, the name alone for 0)."""
+    if j == 0:
+        return name(identifier)
+    return ast.BinOp(name(identifier), ast.Add() if j > 0 else ast.Sub(), const(abs(j)), **LOCATION)
+
+
+def masked(expr: ast.expr) -> ast.expr:
+    """``expr & 0xFFFF``."""
+    return ast.BinOp(expr, ast.BitAnd(), const(0xFFFF), **LOCATION)
+
+
+def rewrite(node: ast.AST, replace) -> ast.AST:
+    """``node`` with ``replace`` applied top-down: ``replace(n)`` returns a
+    node to put in n's place (not looked into further), or None to go on
+    into n's children.  Nodes nothing changed under are shared, not copied."""
+    new = replace(node)
+    if new is not None:
+        return new
+    changed = {}
+    for field in node._fields:
+        value = getattr(node, field, None)
+        if type(value) is list:
+            items = [rewrite(v, replace) if isinstance(v, ast.AST) else v for v in value]
+            if any(a is not b for a, b in zip(items, value)):
+                changed[field] = items
+        elif isinstance(value, ast.AST) and not isinstance(value, (ast.expr_context, ast.operator)):
+            item = rewrite(value, replace)
+            if item is not value:
+                changed[field] = item
+    if not changed:
+        return node
+    node = copy.copy(node)
+    for field, value in changed.items():
+        setattr(node, field, value)
+    return node
+
+
+def same(a: ast.AST | None, b: ast.AST | None) -> bool:
+    """Whether two expressions are the same code."""
+    if a is None or b is None:
+        return a is b
+    return ast.dump(a) == ast.dump(b)

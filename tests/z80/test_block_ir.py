@@ -1,0 +1,244 @@
+"""The block IR (emu/z80/ir.py) and the passes on it (emu/z80/passes/), each
+on small blocks written by hand: the block before, the block after."""
+
+from __future__ import annotations
+
+import ast
+import textwrap
+
+import pytest
+
+from emu.z80 import ir
+from emu.z80.passes import known_pairs, sink_wz, virtual_sp
+
+
+def _ir(source: str) -> list[ir.Stmt]:
+    return ir.parse(textwrap.dedent(source).strip("\n"))
+
+
+def _same(statements: list[ir.Stmt], expected: str) -> None:
+    got = ast.dump(ast.parse(ir.unparse(statements)))
+    want = ast.dump(ast.parse(textwrap.dedent(expected).strip("\n")))
+    assert got == want, "\n" + ir.unparse(statements)
+
+
+# -- the IR itself ------------------------------------------------------------
+
+def test_parse_and_unparse_round_trip():
+    source = """
+    if t + 10 >= stop:
+        return run_singles()
+    while True:
+        d, e = e, d
+        memory[ea] = a
+        t += 4
+        if direct[ea]:
+            memory[ea] = v
+        else:
+            write_slow(ea, v)
+            if stop < 0:
+                return
+        continue
+    """
+    statements = _ir(source)
+    assert [type(s).__name__ for s in statements] == ["If", "Loop"]
+    _same(statements, source)
+
+
+def test_summaries():
+    [store, call, loop] = _ir("""
+    ea = wz = h << 8 | l
+    if direct[ea]: memory[ea] = a
+    else: write_slow(ea, a)
+    while True:
+        t += 4
+        continue
+    """)[:2] + [_ir("while True:\n    t += 4\n    continue")[0]]
+    assert store.stores == {"ea", "wz"} and store.loads == {"h", "l"} and not store.calls_out
+    assert {"direct", "ea", "memory", "a"} <= call.loads and call.calls_out and not call.stores
+    assert loop.exits and loop.stores == {"t"} and "t" in loop.loads
+
+
+def test_the_ir_refuses_what_it_does_not_hold():
+    with pytest.raises(ValueError):
+        ir.parse("for x in y:\n    pass")
+
+
+def test_compile_function_makes_a_closure_over_the_cells():
+    code = ir.compile_function(_ir("a = (a + b) & 0xFF\nreturn"), "blk", ["a", "b"], "<test>")
+    assert code.co_freevars == ("a", "b")
+
+
+# -- virtual_sp -----------------------------------------------------------------
+
+def test_virtual_sp_keeps_pushes_and_pops_as_an_offset():
+    before = _ir("""
+    sp = (sp - 2) & 0xFFFF
+    memory[sp + 1] = b
+    memory[sp] = c
+    e = memory[sp]
+    d = memory[(sp + 1) & 0xFFFF]
+    sp = (sp + 2) & 0xFFFF
+    sp = (sp - 2) & 0xFFFF
+    memory[sp] = l
+    pc = 1234
+    return
+    """)
+    _same(virtual_sp.run(before), """
+    memory[sp - 1] = b
+    memory[sp - 2] = c
+    e = memory[sp - 2]
+    d = memory[sp - 1]
+    memory[sp - 2] = l
+    pc = 1234
+    sp = (sp - 2) & 0xFFFF
+    return
+    """)
+
+
+def test_virtual_sp_writes_back_before_a_call_out_and_at_the_end_of_an_arm():
+    before = _ir("""
+    sp = (sp + 2) & 0xFFFF
+    if f & 0x40:
+        sp = (sp - 2) & 0xFFFF
+        x = 1
+    io_write(port, a, t_base + t + 10)
+    v = sp
+    """)
+    _same(virtual_sp.run(before), """
+    if f & 0x40:
+        x = 1
+        sp = (sp - 2) & 0xFFFF
+    sp = (sp + 2) & 0xFFFF
+    io_write(port, a, t_base + t + 10)
+    v = sp
+    """)
+
+
+def test_virtual_sp_masks_only_positive_offsets():
+    _same(virtual_sp.run(_ir("sp = (sp + 2) & 0xFFFF\nv = memory[sp] | memory[sp + 1] << 8\nreturn")), """
+    v = memory[(sp + 2) & 0xFFFF] | memory[(sp + 3) & 0xFFFF] << 8
+    sp = (sp + 2) & 0xFFFF
+    return
+    """)
+
+
+# -- known_pairs ----------------------------------------------------------------
+
+def test_known_pairs_folds_a_pair_set_to_literals_and_drops_a_known_ea():
+    before = _ir("""
+    h = 144
+    l = 16
+    ea = h << 8 | l
+    a = memory[ea]
+    ea = (h << 8 | l)
+    v = (d << 8 | e) + 1
+    """)
+    _same(known_pairs.run(before), """
+    h = 144
+    l = 16
+    ea = 36880
+    a = memory[ea]
+    v = (d << 8 | e) + 1
+    """)
+
+
+def test_known_pairs_carries_facts_through_ex_de_hl_and_forgets_them():
+    before = _ir("""
+    d = 1
+    e = 2
+    d, e, h, l = h, l, d, e
+    x = h << 8 | l
+    if f & 1:
+        l = 9
+    y = h << 8 | l
+    """)
+    _same(known_pairs.run(before), """
+    d = 1
+    e = 2
+    d, e, h, l = h, l, d, e
+    x = 258
+    if f & 1:
+        l = 9
+    y = h << 8 | l
+    """)
+
+
+def test_known_pairs_forgets_everything_at_a_call_out_and_a_loop():
+    before = _ir("""
+    b = 0
+    c = 5
+    io_write(b << 8 | c, a, t)
+    x = b << 8 | c
+    """)
+    _same(known_pairs.run(before), """
+    b = 0
+    c = 5
+    io_write(b << 8 | c, a, t)
+    x = b << 8 | c
+    """)
+    loop = _ir("b = 0\nc = 5\nwhile True:\n    x = b << 8 | c\n    continue")
+    _same(known_pairs.run(loop), "b = 0\nc = 5\nwhile True:\n    x = b << 8 | c\n    continue")
+
+
+# -- sink_wz --------------------------------------------------------------------
+
+def test_sink_wz_stores_once_at_the_last_writer():
+    before = _ir("""
+    wz = 100
+    a = 1
+    wz = 200
+    b = 2
+    return
+    """)
+    _same(sink_wz.run(before), """
+    a = 1
+    b = 2
+    wz = 200
+    return
+    """)
+
+
+def test_sink_wz_goes_before_each_exit_of_an_arm_that_may_leave():
+    before = _ir("""
+    wz = ea + 1
+    if direct[ea]:
+        memory[ea] = a
+    else:
+        write_slow(ea, a)
+        if stop < 0:
+            pc = 5
+            return
+    wz = 7
+    x = 1
+    return
+    """)
+    _same(sink_wz.run(before), """
+    if direct[ea]:
+        memory[ea] = a
+    else:
+        write_slow(ea, a)
+        if stop < 0:
+            pc = 5
+            wz = ea + 1
+            return
+    x = 1
+    wz = 7
+    return
+    """)
+
+
+def test_sink_wz_stops_before_a_read_or_a_change_to_its_value():
+    before = _ir("""
+    wz = h << 8 | l
+    a = 1
+    l = 0
+    return
+    """)
+    _same(sink_wz.run(before), """
+    a = 1
+    wz = h << 8 | l
+    l = 0
+    return
+    """)
+    _same(sink_wz.run(_ir("wz = 3\nx = wz\nreturn")), "wz = 3\nx = wz\nreturn")
