@@ -59,6 +59,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import re
+import textwrap
 import time
 import types
 from dataclasses import dataclass
@@ -1444,9 +1445,10 @@ class BlockCache:
 
 
 # ---------------------------------------------------------------------------
-# The block engine's core: the closure core with checked writes, whose run()
-# and step() (handlers._CORE_TAIL's, one instruction-boundary logic for both
-# engines) dispatch blocks through _TAIL_SLOTS; _BLOCK_CORE goes before run().
+# The block engine's core: the closure core with checked writes, in the
+# core's frame (emu/z80/core.py: run() and step(), one instruction-boundary
+# logic for both engines), whose slots _TAIL_SLOTS fills: _BLOCK_CORE (the
+# cache and its helpers) before run(), block dispatch inside run and step.
 # ---------------------------------------------------------------------------
 
 _BLOCK_CORE = '''
@@ -1494,10 +1496,19 @@ _BLOCK_CORE = '''
 
 '''
 
-# The block engine's parts of the core tail's run() and step() (the
-# instruction-boundary logic around them is the closure engine's, written
-# once in handlers._CORE_TAIL; handlers._TAIL_SLOTS are the closure engine's parts).
+# Where the cells of the core a block may use are bound to the cache.
+_CELL_HOLDER = "def cell_holder():\n    nonlocal {names}\n\n" \
+    "cache.bind(dict(zip(cell_holder.__code__.co_freevars, cell_holder.__closure__)),\n" \
+    "           block_miss, single_miss, interp_one)\n"
+
+# The block engine's slots of the core's frame (emu/z80/core.py: run() and
+# step(), the instruction-boundary logic, are written once there; the
+# closure engine's slots are handlers._TAIL_SLOTS).
 _TAIL_SLOTS = {
+    "engine parts": textwrap.dedent(_BLOCK_CORE).strip("\n") + "\n\n"
+                    + _CELL_HOLDER.format(names=", ".join(sorted(_BLOCK_CELLS))),
+    "bus refreshed": "cache.set_window(write_floor, write_ceiling)",
+    "results": '"block_stats": cache.stats, "release": cache.release, "block_cache": cache,',
     "run entry": ("cache.check_bus()\ncache.sync(memory)\n"
                   "if not blocks:\n    blocks[:] = [block_miss] * 0x10000"),
     # a block runs only if it fits before stop (else run_singles): see BlockCache
@@ -1505,10 +1516,6 @@ _TAIL_SLOTS = {
     "step entry": "cache.check_bus()\ncache.sync(memory) if cache.memory is not memory else None",
     "step one instruction": "cache.fresh_single(memory, pc)\nsingle(pc, single_miss)()",
 }
-
-_CELL_HOLDER = "    def cell_holder():\n        nonlocal {names}\n\n" \
-    "    cache.bind(dict(zip(cell_holder.__code__.co_freevars, cell_holder.__closure__)),\n" \
-    "               block_miss, single_miss, interp_one)\n"
 
 
 def _generate() -> str:
@@ -1530,18 +1537,6 @@ def _generate() -> str:
         lines.append("    ]")
         tables.append("\n".join(lines))
     tail = _handlers.fill_tail(_handlers._CORE_TAIL, _TAIL_SLOTS)
-    names = ", ".join(sorted(_BLOCK_CELLS))
-    begin = tail.index("    def run(until):")
-    tail = tail[:begin] + _BLOCK_CORE.lstrip("\n") + _CELL_HOLDER.format(names=names) + "\n" + tail[begin:]
-    marker = '\n    return {\n        "run": run,'
-    if marker not in tail:
-        raise AssertionError("the core tail's result dict is not where the block engine expects it")
-    tail = tail.replace(marker, '\n    return {\n        "block_stats": cache.stats, "release": cache.release,'
-                        ' "block_cache": cache, "run": run,')
-    window = '        write_ceiling = getattr(bus, "write_ceiling", 0x10000)\n'
-    if window not in tail:
-        raise AssertionError("the core tail's refresh_bus is not what the block engine expects")
-    tail = tail.replace(window, window + "        cache.set_window(write_floor, write_ceiling)\n", 1)
     tail = _tail_timing(expand_checked(tail))
     return "\n".join([_handlers._CORE_HEAD, *defs, *tables, tail]) + "\n"
 

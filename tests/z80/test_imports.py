@@ -66,3 +66,13 @@ def test_the_engines_share_the_generator_not_each_other():
     assert "cpu" not in graph["blocks"]
     assert "handlers" in graph["blocks"]
     assert "cpu" not in graph["handlers"] and "blocks" not in graph["handlers"]
+
+
+def test_the_core_frame_is_real_python_both_engines_fill():
+    import inspect
+
+    from emu.z80 import blocks, core, handlers
+    source = inspect.getsource(core.build)
+    assert handlers._CORE_HEAD.lstrip("\n") + "    #@ handlers\n" + handlers._CORE_TAIL == source
+    slots = {m["name"] for m in handlers._SLOT.finditer(handlers._CORE_TAIL)}
+    assert slots == set(handlers._TAIL_SLOTS) == set(blocks._TAIL_SLOTS)
