@@ -47,19 +47,18 @@ from emu.trs80.model1 import HALT_OPCODE
 from tools.assemble import assemble_file_cached
 from peripherals.run_record import EVENT_DTYPE
 import asm
-from emu.trs80.model1 import Model1
-from peripherals.arm import ELBOW_TO_HAND_COUPLING, NO_SLIP_RATES, MiniMoverArm
-from peripherals.minimover_card import MiniMoverCard
-from emu.minimover.keyscript import ms_to_tstates
-from emu.minimover.keyscript import KeyScript, parse_key_script
-from emu.minimover.keyscript import schedule_key_script
+from peripherals.arm import ELBOW_TO_HAND_COUPLING
+from emu.minimover.keyscript import ms_to_tstates, schedule_key_script
+from emu.minimover.requests import (DEFAULT_DELAY, ArmRequest, CloseRequest,  # noqa: F401
+                                    ReadRequest, Request, ResetRequest, SetRequest,
+                                    StepRequest, arm_request, close_request, set_request,
+                                    step_request)
+from emu.minimover.rig import build_rig
 
 #: ARMBASIC's jump table, offsets from its base (asm/armbasic.asm).
 ENTRIES = {"STEP": 0, "CLOSE": 3, "SET": 6, "RESET": 9, "READ": 12, "ARM": 15, "STEPC": 18}
-#: The optional <D> of @CLOSE and @SET when it is omitted (our choice; VII-B/C
-#: do not print ARMBASIC's default): 50, the README's and Figure 29's D, a
-#: 2.7 ms step, inside Table 3's half-load rate.
-DEFAULT_DELAY = 50
+#: DEFAULT_DELAY (emu.minimover.requests): the optional <D> of @CLOSE and @SET
+#: when it is omitted (our choice; VII-B/C do not print ARMBASIC's default).
 #: Upper bound of GETCNT + DOSTEP (the 16-round multiply and divide and the
 #: register loop): ARMBASIC's STEP reaches Table 17's at 3,851 T for D = 50.
 PREAMBLE_BOUND_TSTATES = 5000
@@ -195,31 +194,18 @@ class ArmSession:
                  engine: str | None = None) -> None:
         assemble_file = _assemble_file
 
-        if isinstance(arms, int) and not isinstance(arms, bool):
-            arms = (arms,)
-        arms = tuple(arms)
-        if not arms or len(set(arms)) != len(arms):
-            raise UserError(f"arms {arms!r}: give 1, 2 or both, once each")
-        for number in arms:
-            if isinstance(number, bool) or number not in ab.ARM_PORTS:
-                raise UserError(f"arm number {number!r}: choose 1 (J1 E1-E2, ports 98H-9FH "
-                                "= 152-159) or 2 (J1 E1-E3, ports B8H-BFH = 184-191), VII-E")
-        if load_condition not in NO_SLIP_RATES:
-            raise UserError(f"load condition {load_condition!r}: choose "
-                            + ", ".join(NO_SLIP_RATES) + " (Table 3)")
-        if grip_switch_fault not in (None, "open", "shorted"):
-            raise UserError(f"grip switch fault {grip_switch_fault!r}: choose open or "
-                            "shorted (II-E step 10)")
         if ELBOW_TO_HAND_COUPLING != 1:
             raise UserError("asm/armbasic.asm uncouples the hand one step per elbow step; "
                             f"the arm model's coupling is {ELBOW_TO_HAND_COUPLING}")
+        heartbeat = heartbeat_handler_tstates is not None
+        rig = build_rig(arms, ram_kb=ram_kb, heartbeat=heartbeat,
+                        rom=_heartbeat_rom(heartbeat_handler_tstates) if heartbeat else None,
+                        engine=engine, load_condition=load_condition, pose=pose, world=world,
+                        arm_factory=arm_factory, grip_switch_fault=grip_switch_fault)
+        arms = tuple(rig.arms)
         self.load_condition = load_condition
         self.world = world
-        heartbeat = heartbeat_handler_tstates is not None
-        self.machine = Model1(ram_kb=ram_kb, expansion_interface=ram_kb > 16 or heartbeat,
-                              heartbeat=heartbeat,
-                              rom=_heartbeat_rom(heartbeat_handler_tstates) if heartbeat else None,
-                              engine=engine)
+        self.machine = rig.machine
         ram_end = self.machine.memory.ram_end
 
         # Two passes: ARMBASIC's length decides its block, its block its symbols.
@@ -253,24 +239,8 @@ class ArmSession:
             raise UserError("ARMBASIC's HTRAP is not a HALT")          # pragma: no cover
         self.step_address = dsym["STEP"]
 
-        self.arms: dict = {}
-        self.cards: dict = {}
-        for number in arms:
-            if arm_factory is not None:
-                arm = arm_factory(number)
-            else:
-                kwargs = {"load": load_condition}
-                if pose is not None:
-                    kwargs["pose"] = pose
-                if world is not None and number == arms[0]:
-                    kwargs["world"] = world
-                arm = MiniMoverArm(**kwargs)
-            if grip_switch_fault is not None:
-                arm.grip_switch_fault = grip_switch_fault
-            card = MiniMoverCard(ab.ARM_PORTS[number], arm=arm)
-            self.machine.attach_card(card)
-            self.arms[number] = arm
-            self.cards[number] = card
+        self.arms: dict = rig.arms
+        self.cards: dict = rig.cards
         self.commands: list = []       # every CommandResult / StepCall, in order
         self.step_calls: list = []     # the StepCalls only (as StepRunner.calls)
         self.key_log: list = []
@@ -336,16 +306,28 @@ class ArmSession:
         """
         if len(joints) == 1 and isinstance(joints[0], (list, tuple)):
             joints = tuple(joints[0])
-        values = ab.normalise_joints(joints)
-        if cont is None:
-            if delay is None:
-                raise UserError("@STEP needs D (or CONT given directly)")
-            cont_word = ab.delay_to_cont(delay)
-        else:
-            cont_word = ab.check_cont(cont)
-            if delay is not None:
-                ab.delay_to_cont(delay)
-        sent = ab.compensate_hand(values, 1)
+        return self._step(step_request(delay, joints, cont=cont))
+
+    def execute(self, request: Request, *, budget_tstates: int | None = None):
+        """Run one checked request (emu.minimover.requests): what the method of
+        its statement returns (a StepCall, a CommandResult, @READ's registers)."""
+        if isinstance(request, StepRequest):
+            return self._step(request)
+        if isinstance(request, CloseRequest):
+            return self._close(request, budget_tstates)
+        if isinstance(request, SetRequest):
+            return self._set(request, budget_tstates)
+        if isinstance(request, ResetRequest):
+            return self.reset()
+        if isinstance(request, ReadRequest):
+            return self.read()
+        if isinstance(request, ArmRequest):
+            return self._arm(request)
+        raise UserError(f"{request!r}: not an ARMBASIC request")     # pragma: no cover
+
+    def _step(self, request: StepRequest) -> "ab.StepCall":
+        delay, cont, values = request.delay, request.cont, list(request.joints)
+        cont_word, sent = request.cont_word, list(request.del_words)
         self._write_params(d=delay if cont is None else None, joints=values)
         if cont is not None:
             self.machine.load(self.driver.symbols["CONT"], _word(cont_word))
@@ -391,12 +373,13 @@ class ArmSession:
         KeyScript) from the command's start, e.g. ``"BREAK@3000"``.  Without
         an end within ``budget_tstates`` (default 60 s) it raises
         :class:`CommandBudgetExceeded` with the result so far."""
-        delay = DEFAULT_DELAY if delay is None else delay
-        cont = ab.delay_to_cont(delay)
-        script = self._script(keys)
+        return self._close(close_request(delay, keys=keys), budget_tstates)
+
+    def _close(self, request: CloseRequest, budget_tstates: int | None = None) -> CommandResult:
+        delay = request.effective_delay
         budget = budget_tstates or self.budget_tstates or _seconds_to_tstates(DEFAULT_RUN_SECONDS)
-        return self._command(f"@CLOSE {delay}", "CLOSE", budget, d=delay, cont=cont,
-                             script=script)
+        return self._command(request.text, "CLOSE", budget, d=delay,
+                             cont=dm.cont_for_delay(delay), script=request.keys)
 
     def set(self, delay: int | None = None, keys=None, *,
             budget_tstates: int | None = None) -> CommandResult:
@@ -404,16 +387,17 @@ class ArmSession:
         :mod:`emu.minimover.keyscript`; times from the command's start) until the 0 key.
         The budget defaults to the script's last release + 2 s; a script
         that never presses 0 ends there with :class:`CommandBudgetExceeded`."""
-        delay = DEFAULT_DELAY if delay is None else delay
-        cont = ab.delay_to_cont(delay)
-        script = self._script(keys)
+        return self._set(set_request(delay, keys=keys), budget_tstates)
+
+    def _set(self, request: SetRequest, budget_tstates: int | None = None) -> CommandResult:
+        delay, script = request.effective_delay, request.keys
         if budget_tstates is None:
             budget_tstates = self.budget_tstates
         if budget_tstates is None:
             budget_tstates = (ms_to_tstates(script.end_ms if script else 0)
                               + _seconds_to_tstates(SET_GRACE_SECONDS))
-        return self._command(f"@SET {delay}", "SET", budget_tstates, d=delay, cont=cont,
-                             script=script)
+        return self._command(request.text, "SET", budget_tstates, d=delay,
+                             cont=dm.cont_for_delay(delay), script=script)
 
     def reset(self) -> CommandResult:
         """``@RESET`` (VII-D): the registers to zero and all six motor latches
@@ -429,21 +413,17 @@ class ArmSession:
 
     def arm(self, number: int) -> CommandResult:
         """``@ARM N`` (VII-E): 1 = port 152 (98H), 2 = port 184 (B8H)."""
-        if isinstance(number, bool) or number not in ab.ARM_PORTS:
-            raise UserError(f"@ARM {number!r}: N must be 1 (port 152) or 2 (port 184), VII-E")
+        return self._arm(arm_request(number))
+
+    def _arm(self, request: ArmRequest) -> CommandResult:
+        number = request.number
         self._write_params(n=number)
-        result = self._command(f"@ARM {number}", "ARM", 2000)
+        result = self._command(request.text, "ARM", 2000)
         if self.machine.memory.memory[self.symbols["ABORT"]] != ABORT_NONE:
             raise UserError(f"@ARM {number}: refused by ARMBASIC")      # pragma: no cover
         self.arm_number = number
         result.arm_number = number
         return result
-
-    # -- keyboard -------------------------------------------------------------------------
-    def _script(self, keys):
-        if keys is None or isinstance(keys, KeyScript):
-            return keys
-        return parse_key_script(keys)
 
     # -- machinery ------------------------------------------------------------------------
     def _write_params(self, d: int | None = None, joints: Sequence[int] | None = None,

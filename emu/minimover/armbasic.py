@@ -26,7 +26,7 @@ TRS-80 Model I, running the driver's own bytes:
    stub's HALT with a T-state budget computed from the step counts and CONT
    (an upper bound on the driver's path lengths, so a wrong program can never
    hang the run: :class:`emu.common.errors.BudgetExceeded`).
-4. The machine, the card and the arm live as long as the runner: the PHASE
+4. The machine, the card and the arm (built by :func:`emu.minimover.rig.build_rig`) live as long as the runner: the PHASE
    bytes in the data segment and the arm's rotors carry over from one @STEP
    to the next, as they did on the real TRS-80 between BASIC statements.
 
@@ -38,7 +38,9 @@ counted).  Between calls nothing else runs: the next call's stub starts at
 the T-state the previous RET ended (ARMBASIC's own interpretation time is
 not modelled).
 
-The @STEP rules of VII-A that are ARMBASIC's and not the driver's:
+The @STEP rules of VII-A that are ARMBASIC's and not the driver's (checked
+and applied by :mod:`emu.minimover.requests`, the one reader of @STEP's
+arguments; an empty argument, ``@STEP 50,,1``, is 0 for that joint):
 
 * a truncated list of joints means zeros;
 * J6 is compensated for J3 (IV-C: the elbow's cable changes the hand
@@ -63,7 +65,13 @@ from typing import Sequence
 import numpy as np
 
 from emu.minimover import driver_model as dm
-from emu.minimover.driver_model import CONT_MAX, CONT_MIN, check_cont  # noqa: F401 (the one CONT check, re-exported)
+from emu.minimover.driver_model import CONT_MAX, CONT_MIN  # noqa: F401 (re-exported)
+# The one reader and checker of @ statements and their arguments; the names
+# below are re-exported for the callers that used them from here.
+from emu.minimover.requests import (STEP_MAX, STEP_MIN, StepRequest,  # noqa: F401
+                                    check_arm_number, check_cont, check_step_count,
+                                    compensate_hand, delay_to_cont, step_request)
+from emu.minimover.rig import build_rig
 from emu.common.errors import BudgetExceeded, UserError
 from emu.trs80.clock import tstates_to_ms
 from emu.trs80.memory_map import RAM_START
@@ -77,9 +85,7 @@ from peripherals.minimover import MOTOR_COUNT as MOTORS  # noqa: E402
 from peripherals.minimover import MOTOR_NAMES  # noqa: E402
 import bisect
 import asm
-from emu.trs80.model1 import Model1
-from peripherals.arm import ELBOW_TO_HAND_COUPLING, NO_SLIP_RATES, MiniMoverArm
-from peripherals.minimover_card import MiniMoverCard
+from peripherals.arm import ELBOW_TO_HAND_COUPLING
 from tools.assemble import assemble_file_cached
 
 CALL_OPCODE = 0xCD
@@ -91,7 +97,6 @@ STACK_BYTES = 6
 #: VII-G: ARMBASIC relocates to the top of memory in 256-byte blocks.
 RELOCATION_BLOCK = 0x100
 
-STEP_MIN, STEP_MAX = -32768, 32767
 #: Budget slack on top of the path-length bound (a few instructions' worth).
 BUDGET_SLACK_TSTATES = 256
 
@@ -107,49 +112,6 @@ def default_load_address(ram_end: int) -> int:
     with ENTER: the highest 256-byte block of RAM, 7F00H on a 16K Model I
     (:func:`placement`, which puts ARMBASIC's own code below it)."""
     return placement(ram_end, 0).driver
-
-
-def check_step_count(value, name: str) -> int:
-    """One step count as the driver takes it: a 16-bit signed integer."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise UserError(f"{name}: not an integer: {value!r}")
-    value = int(value)
-    if not STEP_MIN <= value <= STEP_MAX:
-        raise UserError(f"{name}: {value} is outside the driver's 16-bit step range "
-                        f"{STEP_MIN}..{STEP_MAX}")
-    return value
-
-
-def delay_to_cont(delay) -> int:
-    """ARMBASIC's D -> the driver's CONT (see the module docstring)."""
-    if isinstance(delay, bool) or not isinstance(delay, (int, np.integer)):
-        raise UserError(f"D: not an integer: {delay!r}")
-    delay = int(delay)
-    top = dm.max_delay(1)
-    if not 0 <= delay <= top:
-        raise UserError(f"D: {delay} is outside 0..{top} (VII-A: 1.2 + 0.03 D ms; "
-                        "larger D needs CONT > 65535)")
-    return dm.cont_for_delay(delay)
-
-
-def compensate_hand(joints: Sequence[int], coupling: int) -> list[int]:
-    """VII-A / IV-C: the DEL words for J1..J6, J6 compensated for J3."""
-    sent = list(joints)
-    sent[HAND] = joints[HAND] + coupling * joints[ELBOW]
-    if not STEP_MIN <= sent[HAND] <= STEP_MAX:
-        raise UserError(f"J6: {joints[HAND]} + {coupling} x J3 ({joints[ELBOW]}) = "
-                        f"{sent[HAND]} (the hand compensated for the elbow, VII-A) is "
-                        f"outside the driver's {STEP_MIN}..{STEP_MAX}")
-    return sent
-
-
-def normalise_joints(joints: Sequence) -> list[int]:
-    """A truncated joint list means zeros (VII-A); at most six."""
-    joints = list(joints)
-    if len(joints) > MOTORS:
-        raise UserError(f"@STEP takes at most six joints J1..J6, got {len(joints)}")
-    values = [check_step_count(v, JOINT_NAMES[i]) for i, v in enumerate(joints)]
-    return values + [0] * (MOTORS - len(values))
 
 
 def tstate_budget(del_words: Sequence[int], cont: int) -> int:
@@ -305,20 +267,15 @@ class StepRunner:
                  load_condition: str = "none", as_listed: bool = False,
                  ram_kb: int = 16, arm=None, engine: str | None = None) -> None:
 
-        if isinstance(arm_number, bool) or arm_number not in ARM_PORTS:
-            raise UserError(f"arm number {arm_number!r}: choose 1 (J1 E1-E2, ports 98H-9FH "
-                            "= 152-159) or 2 (J1 E1-E3, ports B8H-BFH = 184-191), VII-E")
-        if arm is None and load_condition not in NO_SLIP_RATES:
-            raise UserError(f"load condition {load_condition!r}: choose "
-                            + ", ".join(NO_SLIP_RATES) + " (Table 3)")
-        self.arm_number = arm_number
+        self.arm_number = check_arm_number(arm_number)
         self.as_listed = bool(as_listed)
         self.card_base = ARM_PORTS[arm_number]
         self.port = PORT_AS_LISTED if as_listed else self.card_base
         # 48K needs the Expansion Interface; its heartbeat stays off (the
         # driver never enables interrupts, and the timing must not depend on it).
-        self.machine = Model1(ram_kb=ram_kb, expansion_interface=ram_kb > 16,
-                              heartbeat=False, engine=engine)
+        rig = build_rig((arm_number,), ram_kb=ram_kb, heartbeat=False, engine=engine,
+                        load_condition=load_condition, arm=arm)
+        self.machine = rig.machine
         ram_end = self.machine.memory.ram_end
         if load_address is None:
             load_address = default_load_address(ram_end)
@@ -337,10 +294,8 @@ class StepRunner:
         self.tabp_address = symbols["TABP"]
 
         self.coupling = ELBOW_TO_HAND_COUPLING
-        self.arm = arm if arm is not None else MiniMoverArm(load=load_condition)
+        self.arm, self.card = rig.arm, rig.card
         self.load_condition = getattr(self.arm, "load", load_condition)
-        self.card = MiniMoverCard(self.card_base, arm=self.arm)
-        self.machine.attach_card(self.card)
         self.machine.load(load_address, image)
         step = self.step_address
         self.machine.load(self.stub_address,
@@ -387,21 +342,15 @@ class StepRunner:
 
     # -- calls --------------------------------------------------------------------------
     def step(self, delay: int | None, *joints: int, cont: int | None = None) -> StepCall:
-        """``@STEP D,J1,...,J6`` (VII-A): truncated joints are zeros, J6 is
-        compensated for J3, D -> CONT by :func:`delay_to_cont` unless ``cont``
-        is given."""
-        values = normalise_joints(joints)
-        if cont is None:
-            if delay is None:
-                raise UserError("@STEP needs D (or CONT given directly)")
-            cont_word = delay_to_cont(delay)
-        else:
-            cont_word = check_cont(cont)
-            if delay is not None:
-                delay_to_cont(delay)      # still checked: a D out of range is an error
-        sent = compensate_hand(values, self.coupling)
-        return self._call(sent, cont_word, joints=values, delay=delay,
-                          cont_given=cont is not None)
+        """``@STEP D,J1,...,J6`` (VII-A): checked into a
+        :class:`emu.minimover.requests.StepRequest` (truncated joints are zeros,
+        J6 compensated for J3, D -> CONT unless ``cont`` is given), then run."""
+        return self.run(step_request(delay, joints, cont=cont))
+
+    def run(self, request: StepRequest) -> StepCall:
+        """Run a checked @STEP request: its CONT and DEL words, then CALL STEP."""
+        return self._call(list(request.del_words), request.cont_word, joints=request.joints,
+                          delay=request.delay, cont_given=request.cont is not None)
 
     def call_driver(self, del_words: Sequence[int], cont: int) -> StepCall:
         """Write CONT and DEL[0..5] exactly as given and CALL STEP."""
