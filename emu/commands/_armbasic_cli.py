@@ -78,42 +78,23 @@ def _check_output(path, option, suffixes) -> None:
     check_output(path, option)
 
 
-def parse_delay(args):
-    from emu.minimover import armbasic as ab
-    if getattr(args, "delay", None) is None:
-        return None
-    text = str(args.delay).strip()
-    try:
-        value = int(text)
-    except ValueError:
-        raise UserError(f"D: {args.delay!r} is not a whole number") from None
-    ab.delay_to_cont(value)
-    return value
-
-
 def build_session(args, *, grip_fault=None):
     """Check every option (nothing runs, nothing is written, on a bad one),
     then build the session and run the --before statements."""
-    from emu.minimover.arm_report import check_statement, parse_statement
     from emu.minimover.arm_session import ArmSession
+    from emu.minimover.requests import check_arm_number, parse_statement
     from emu.common.numbers import parse_int
     from peripherals.arm import ArmPose
     from peripherals.world import build_world, load_world_file, parse_box_spec
 
-    arm_text = str(args.arm).strip()
-    if arm_text not in ("1", "2"):
-        raise UserError(f"--arm {args.arm}: choose 1 (J1 E1-E2, ports 98H-9FH) or 2 "
-                        "(J1 E1-E3, ports B8H-BFH), VII-E")
+    arm_number = check_arm_number(str(args.arm), "--arm", text=True)
     if args.load_condition not in ("none", "half", "rated"):
         raise UserError(f"--load-condition {args.load_condition}: choose none, half or rated "
                         "(Table 3)")
     if grip_fault not in (None, "open", "shorted"):
         raise UserError(f"--grip-fault {grip_fault}: choose open or shorted (II-E step 10)")
-    statements = []
-    for n, text in enumerate(args.before, start=1):
-        name, values = parse_statement(text, f"--before #{n}")
-        check_statement(name, values, f"--before #{n}")
-        statements.append((name, values))
+    statements = [parse_statement(text, f"--before #{n}")
+                  for n, text in enumerate(args.before, start=1)]
     memory_size = None
     if args.memory_size is not None:
         try:
@@ -154,16 +135,13 @@ def build_session(args, *, grip_fault=None):
     _check_output(args.vcd, "--vcd", (".vcd",))
     _check_output(args.plot, "--plot", (".png",))
     try:
-        session = ArmSession(arms=(int(arm_text),), load_condition=args.load_condition,
+        session = ArmSession(arms=(arm_number,), load_condition=args.load_condition,
                              memory_size=memory_size, pose=pose, world=world,
                              grip_switch_fault=grip_fault)
     except ValueError as exc:
         raise UserError(f"--start/--box: {exc}") from None
     session.budget_tstates = budget
-    results = []
-    from emu.minimover.arm_report import run_statement
-    for name, values in statements:
-        results.append(run_statement(session, name, values))
+    results = [session.execute(request) for request in statements]
     return session, results
 
 

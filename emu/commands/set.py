@@ -19,6 +19,7 @@ def add_arguments(parser) -> None:
 
 def run(args) -> int:
     from emu.minimover.keyscript import parse_key_script
-    delay = cli.parse_delay(args)
+    from emu.minimover.requests import set_request
     keys = None if args.keys is None else parse_key_script(args.keys)
-    return cli.run_one(args, lambda session: session.set(delay, keys=keys))
+    request = set_request(args.delay, keys=keys)
+    return cli.run_one(args, lambda session: session.execute(request))

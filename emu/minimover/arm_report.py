@@ -1,88 +1,16 @@
-"""Reports of an ARMBASIC session's commands (text and JSON), and the
-one-line statement reader for ``--before``.
+"""Reports of an ARMBASIC session's commands (text and JSON).
 
 Library code under the ``mm5 reset/read/close/set`` commands: the commands
-parse options and print; what a command did is described here.
+parse options and print; what a command did is described here.  (The
+``--before`` statements are read by :mod:`emu.minimover.requests` and run by
+:meth:`emu.minimover.arm_session.ArmSession.execute`.)
 """
 
 from __future__ import annotations
 
-import re
-
 from emu.minimover import armbasic as ab
 from emu.minimover import driver_model as dm
-from emu.common.errors import UserError
 from emu.trs80.clock import CLOCK_HZ
-from emu.minimover.keyscript import parse_key_script
-
-STATEMENTS = ("@STEP", "@CLOSE", "@SET", "@RESET", "@READ", "@ARM")
-
-
-def _integer(text: str, what: str) -> int:
-    if not re.fullmatch(r"[+-]?\d+", text.strip()):
-        raise UserError(f"{what}: {text!r} is not a whole number")
-    return int(text)
-
-
-def parse_statement(text: str, what: str) -> tuple[str, tuple]:
-    """'@STEP 50,21,3', '@CLOSE 50', '@SET 200 1@0-500 0@600', '@RESET',
-    '@READ', '@ARM 2' -> (name, arguments).  The key script of @SET is the
-    rest of the statement after D."""
-    body = text.strip()
-    head = body.split(None, 1)[0].upper() if body else ""
-    if head not in STATEMENTS:
-        raise UserError(f"{what}: {text!r}: expected one of {', '.join(STATEMENTS)}")
-    rest = body[len(head):].strip()
-    if head == "@STEP":
-        fields = [f for f in re.split(r"[,\s]+", rest) if f]
-        if not 1 <= len(fields) <= 7:
-            raise UserError(f"{what}: {text!r}: @STEP takes D and at most six joints")
-        return head, (_integer(fields[0], f"{what} D"),
-                      [_integer(f, f"{what} J{i + 1}") for i, f in enumerate(fields[1:])])
-    if head in ("@RESET", "@READ"):
-        if rest:
-            raise UserError(f"{what}: {text!r}: {head} takes no arguments here")
-        return head, ()
-    if head == "@ARM":
-        return head, (_integer(rest, f"{what} N"),)
-    if head == "@CLOSE":
-        return head, (_integer(rest, f"{what} D") if rest else None,)
-    # @SET [D] [key script]
-    parts = rest.split(None, 1)
-    if parts and re.fullmatch(r"[+-]?\d+", parts[0]):
-        return head, (int(parts[0]), parts[1] if len(parts) > 1 else "")
-    return head, (None, rest)
-
-
-def run_statement(session, name: str, args: tuple):
-    if name == "@STEP":
-        return session.step(args[0], *args[1])
-    if name == "@CLOSE":
-        return session.close(args[0])
-    if name == "@SET":
-        return session.set(args[0], keys=args[1] or None)
-    if name == "@RESET":
-        return session.reset()
-    if name == "@READ":
-        return session.read()
-    return session.arm(args[0])
-
-
-def check_statement(name: str, args: tuple, what: str) -> None:
-    """Argument checks before anything runs (nothing half done)."""
-    try:
-        if name == "@STEP":
-            ab.compensate_hand(ab.normalise_joints(args[1]), 1)
-            ab.delay_to_cont(args[0])
-        elif name in ("@CLOSE", "@SET") and args[0] is not None:
-            ab.delay_to_cont(args[0])
-        if name == "@SET" and args[1]:
-            parse_key_script(args[1], "keys")
-        if name == "@ARM" and args[0] not in ab.ARM_PORTS:
-            raise UserError(f"@ARM {args[0]}: N must be 1 (port 152) or 2 (port 184), VII-E")
-    except UserError as exc:
-        raise UserError(f"{what}: {exc}") from None
-
 
 # ------------------------------------------------------------------------- reports
 
@@ -198,4 +126,4 @@ def report_json(session, results) -> dict:
     }
 
 
-__all__ = ["parse_statement", "run_statement", "check_statement", "report_text", "report_json"]
+__all__ = ["report_text", "report_json", "command_lines", "pose_lines", "period_lines"]
