@@ -107,45 +107,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 # --------------------------------------------------------------------------- parsing
-
-def _integer(text: str, what: str) -> int:
-    """A signed whole number through the one number reader (emu/common/numbers.py):
-    50, -21, 7EH, 0x7E, $7E; ASCII digits only, at most MAX_DIGITS of them."""
-    from emu.common.errors import UserError
-    from emu.common.numbers import parse_signed_int
-
-    try:
-        return parse_signed_int(str(text))
-    except ValueError as exc:
-        shown = repr(text) if len(str(text)) <= 40 else repr(str(text)[:40]) + "..."
-        raise UserError(f"{what}: {shown} is not a whole number"
-                        + (f" ({exc})" if "too long" in str(exc) else "")) from None
-
-
-def parse_step_statement(text: str, what: str) -> tuple[int, list[int]]:
-    """'50,21,3', '@STEP 50,21,3' or '50 21 3' -> (D, [J1, ...]).
-
-    With commas, every field counts: an empty one is a joint of 0 (VII-A:
-    ``@STEP 50,,1`` moves the shoulder, not the base), and a trailing comma
-    leaves the next joint 0.  Without commas, blanks separate the fields."""
-    from emu.common.errors import UserError
-
-    body = text.strip()
-    if body.upper().startswith("@STEP"):
-        body = body[5:]
-    body = body.strip()
-    if "," in body:
-        fields = [f.strip() for f in body.split(",")]
-    else:
-        fields = body.split()
-    if not fields or not fields[0]:
-        raise UserError(f"{what}: {text!r} has no D")
-    if len(fields) > 7:
-        raise UserError(f"{what}: {text!r}: @STEP takes D and at most six joints")
-    delay = _integer(fields[0], f"{what} D")
-    joints = [_integer(f, f"{what} J{i + 1}") if f else 0 for i, f in enumerate(fields[1:])]
-    return delay, joints
-
+# The @STEP arguments (D J1 .. J6, each --then) are read and checked by
+# emu.minimover.requests, the one reader of ARMBASIC's statements.
 
 def _check_output(path: str | None, option: str, suffixes: tuple[str, ...] | None) -> None:
     from emu.common.errors import UserError
@@ -182,23 +145,19 @@ def _emulated_time(tstates: int) -> str:
 # --------------------------------------------------------------------------- running
 
 def run(args) -> int:
-    from emu.minimover import armbasic
+    from emu.minimover import armbasic, requests
     from emu.minimover import step_analysis as sa
     from emu.common.errors import UserError
     from peripherals.minimover import NO_SLIP_RATES
 
-    if len(args.joints) > 6:
-        raise UserError(f"@STEP takes at most six joints J1..J6, got {len(args.joints)}")
-    statements = [(_integer(args.delay, "D"),
-                   [_integer(j, f"J{i + 1}") for i, j in enumerate(args.joints)])]
+    statements = [requests.from_words("@STEP", [args.delay, *args.joints])]
     for n, text in enumerate(args.then, start=1):
-        statements.append(parse_step_statement(text, f"--then #{n}"))
-    arm_text = str(args.arm).strip()
-    if arm_text not in ("1", "2"):
-        raise UserError(f"--arm {args.arm}: choose 1 (J1 E1-E2, ports 98H-9FH) or 2 "
-                        "(J1 E1-E3, ports B8H-BFH), VII-E")
-    cont = None if args.cont is None else armbasic.check_cont(_integer(args.cont, "--cont"),
-                                                              "--cont")
+        statements.append(requests.parse_arguments("@STEP", text, f"--then #{n}"))
+    arm_number = requests.check_arm_number(str(args.arm), "--arm", text=True)
+    if args.cont is not None:
+        # --cont applies to every call; D is still checked (and shown)
+        cont = requests.check_cont(args.cont, "--cont")
+        statements = [request.with_cont(cont) for request in statements]
     if args.load_condition not in NO_SLIP_RATES:
         raise UserError(f"--load-condition {args.load_condition}: choose "
                         + ", ".join(NO_SLIP_RATES) + " (Table 3)")
@@ -208,17 +167,9 @@ def run(args) -> int:
     if args.plot:
         sa.require_matplotlib("--plot")
     load = None if args.load is None else parse_address(args.load)
-    # Every statement is checked before the first one runs: nothing half done.
-    expected = 0
-    for n, (delay, joints) in enumerate(statements):
-        what = "" if n == 0 else f"--then #{n}: "
-        try:
-            values = armbasic.normalise_joints(joints)
-            sent = armbasic.compensate_hand(values, _coupling())
-            mapped = armbasic.delay_to_cont(delay)   # D is checked even when --cont is given
-        except UserError as exc:
-            raise UserError(f"{what}{exc}") from None
-        expected += sa.expected_tstates(sent, mapped if cont is None else cont)
+    # Every statement was checked before the first one runs: nothing half done.
+    expected = sum(sa.expected_tstates(list(request.del_words), request.cont_word)
+                   for request in statements)
     if expected > args.max_tstates:
         raise UserError(f"the run needs about {_count(expected)} T-states "
                         f"({_emulated_time(expected)} of emulated time), more than "
@@ -229,7 +180,7 @@ def run(args) -> int:
 
     if args.bus and not args.vcd:
         raise UserError("--bus: only with --vcd FILE (the bus pins go into that VCD)")
-    runner = armbasic.StepRunner(int(arm_text), load_address=load,
+    runner = armbasic.StepRunner(arm_number, load_address=load,
                                  load_condition=args.load_condition,
                                  as_listed=args.as_listed, engine=args.engine)
     args.bus_recorder = None
@@ -240,9 +191,9 @@ def run(args) -> int:
         args.bus_recorder = BusRecorder()
         runner.machine.cycle_engine = CycleEngine(runner.machine.cpu, sink=args.bus_recorder)
     if args.trace:
-        calls = _traced_calls(runner, statements, cont, args.trace)
+        calls = _traced_calls(runner, statements, args.trace)
     else:
-        calls = [runner.step(delay, *joints, cont=cont) for delay, joints in statements]
+        calls = [runner.run(request) for request in statements]
     if args.json:
         json.dump(sa.step_report(runner, calls), sys.stdout, indent=1)
         sys.stdout.write("\n")
@@ -255,7 +206,7 @@ def run(args) -> int:
     return 0
 
 
-def _traced_calls(runner, statements, cont, path) -> list:
+def _traced_calls(runner, statements, path) -> list:
     """--trace: the same calls, stepped and written to ``path`` whole (emu/minimover/steptrace.py)."""
     from emu.common.files import atomic_write
     from emu.minimover.steptrace import traced
@@ -264,9 +215,9 @@ def _traced_calls(runner, statements, cont, path) -> list:
 
     def fill(handle):
         with traced(runner, handle) as tracer:
-            for delay, joints in statements:
-                handle.write(f"-- @STEP {','.join(str(v) for v in [delay] + list(joints))}\n")
-                calls.append(runner.step(delay, *joints, cont=cont))
+            for request in statements:
+                handle.write(f"-- {request.text}\n")
+                calls.append(runner.run(request))
                 handle.write(f"-- STEP began at T={calls[-1].start_tstate}, returned at "
                              f"T={calls[-1].end_tstate} ({calls[-1].tstates} T)\n")
             counts.append(tracer.count)
@@ -285,11 +236,6 @@ def parse_address(text: str) -> int:
         return address_arg(text)
     except argparse.ArgumentTypeError as exc:
         raise UserError(f"--load: {exc}") from None
-
-
-def _coupling() -> int:
-    from peripherals.arm import ELBOW_TO_HAND_COUPLING
-    return ELBOW_TO_HAND_COUPLING
 
 
 def write_outputs(runner, calls, args) -> list[str]:

@@ -75,7 +75,7 @@ from __future__ import annotations
 import numbers
 import re
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Sequence, Union
 
 from emu.common.errors import UserError
@@ -223,6 +223,10 @@ class StepRequest:
     def del_words(self) -> tuple[int, ...]:
         """DEL[0..5] as ARMBASIC writes them: J6 compensated for J3 (checked)."""
         return tuple(compensate_hand(self.joints))
+
+    def with_cont(self, cont: Value) -> "StepRequest":
+        """The same @STEP with CONT given directly (checked; D stays checked)."""
+        return replace(self, cont=check_cont(cont))
 
     @property
     def text(self) -> str:
