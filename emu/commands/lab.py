@@ -24,7 +24,8 @@ def add_arguments(parser) -> None:
                              "default: the Table 17 driver for --step")
     parser.add_argument("--step", nargs="+", metavar="N", default=None,
                         help="D J1 .. J6: the driver prepared for @STEP D,J1,...,J6 "
-                             "(default 50 21 3, Figure 29)")
+                             "(default 50 21 3, Figure 29; '50,,1' or 50 '' 1: an empty "
+                             "field is 0 for that joint, VII-A)")
     parser.add_argument("--org", type=address_arg, metavar="ADDR",
                         help="load address of a raw binary, or origin of a source (default 4200H)")
     parser.add_argument("--entry", type=address_arg, metavar="ADDR", help="start address")
@@ -41,7 +42,7 @@ def add_arguments(parser) -> None:
 def build_session(args):
     """The session a face starts on, from FILE / --step (shared with mm5 monitor)."""
     from emu.common.errors import UserError
-    from emu.commands.step import parse_step_statement
+    from emu.minimover.requests import from_words
     from emu.ui.session import Session
 
     if args.file and args.step:
@@ -49,8 +50,8 @@ def build_session(args):
     world = {"boxes": tuple(args.box), "world_file": args.world}
     if args.file:
         return Session.for_file(args.file, org=args.org, entry=args.entry, **world)
-    delay, joints = parse_step_statement(" ".join(args.step or ["50", "21", "3"]), "--step")
-    return Session.for_step(delay, joints, **world)
+    request = from_words("@STEP", args.step or ["50", "21", "3"], "--step")
+    return Session.for_step(request.delay, request.joints, **world)
 
 
 def run(args) -> int:

@@ -50,6 +50,7 @@ from importlib import resources
 from urllib.parse import parse_qs, urlparse
 
 from emu.common.errors import UserError
+from emu.minimover.requests import make_request, split_arguments
 from emu.ui.session import Session
 from emu.common.numbers import parse_int
 
@@ -136,11 +137,15 @@ class Lab:
         kind = body.get("kind")
         world = {"boxes": self.session.spec.boxes, "world_file": self.session.spec.world_file}
         if kind == "step":
+            # the page's D and J1..J6 fields, read as mm5 step reads them
+            # (emu.minimover.requests: '0,,100' moves J3, not J2)
             joints = body.get("joints") or []
             if isinstance(joints, str):
-                joints = [j for j in joints.replace(",", " ").split() if j]
-            session = Session.for_step(_int(body.get("delay"), "D"),
-                                       [_int(j, "J") for j in joints], **world)
+                joints = split_arguments(joints)
+            if not isinstance(joints, list):
+                raise UserError(f"J: not a list of step counts: {joints!r}")
+            request = make_request("@STEP", [body.get("delay"), *joints])
+            session = Session.for_step(request.delay, request.joints, **world)
         elif kind == "source":
             text = body.get("text")
             if not isinstance(text, str) or not text.strip():

@@ -42,10 +42,10 @@ from emu.ui.arm_view import arm_drawing
 from emu.debugger import Debugger, SourceMap, Stop
 from peripherals.world import build_world, load_world_file, parse_box_spec
 from peripherals.arm import MiniMoverArm
-from emu.trs80.model1 import Model1
-from peripherals.minimover_card import MiniMoverCard
 from emu.minimover import driver_model as dm
-from emu.minimover.armbasic import StepRunner, compensate_hand, delay_to_cont, check_cont, normalise_joints
+from emu.minimover.armbasic import StepRunner
+from emu.minimover.requests import step_request
+from emu.minimover.rig import build_rig
 from tools.assemble import assemble_source
 from emu.trs80.cmdfile import parse_cmd
 from emu.z80.disasm import disassemble
@@ -158,10 +158,11 @@ class Session:
     @classmethod
     def for_step(cls, delay: int, joints, *, arm: int = 1, cont: int | None = None,
                  boxes=(), world_file=None) -> "Session":
-        joints = list(joints)
-        title = "@STEP " + ",".join(str(v) for v in [delay] + joints)
-        return cls(Spec("step", title, {"delay": delay, "joints": joints, "arm": arm,
-                                        "cont": cont}, tuple(boxes), world_file))
+        """The driver prepared for ``@STEP delay,joints`` (checked by
+        emu.minimover.requests, like every @STEP)."""
+        request = step_request(delay, joints, cont=cont)
+        return cls(Spec("step", request.text, {"request": request, "arm": arm},
+                        tuple(boxes), world_file))
 
     @classmethod
     def for_source(cls, path=None, *, text: str | None = None, org: int | None = None,
@@ -244,17 +245,14 @@ class Session:
 
     def _new_machine(self):
 
-        self.machine = Model1(ram_kb=16, heartbeat=False)
-        self.arm = self.spec.arm()
-        self.card = MiniMoverCard(0x98, arm=self.arm)
-        self.machine.attach_card(self.card)
+        rig = build_rig((1,), heartbeat=False, arm=self.spec.arm())
+        self.machine, self.arm, self.card = rig.machine, rig.arm, rig.card
 
-    def _build_step(self, delay, joints, arm=1, cont=None) -> None:
+    def _build_step(self, request, arm=1) -> None:
 
         runner = StepRunner(arm, arm=self.spec.arm())
-        values = normalise_joints(joints)
-        cont_word = delay_to_cont(delay) if cont is None else check_cont(cont)
-        sent = compensate_hand(values, runner.coupling)
+        values, cont_word, sent = list(request.joints), request.cont_word, list(request.del_words)
+        delay = request.delay
         # ARMBASIC's POKEs, as StepRunner makes them before its CALL STEP.
         runner.machine.load(runner.cont_address, bytes((cont_word & 0xFF, cont_word >> 8)))
         words = b"".join(bytes((n & 0xFF, (n >> 8) & 0xFF)) for n in sent)
