@@ -18,10 +18,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 import asm
 from tools.assemble import assemble_file
-from emu.trs80.model1 import Model1
+from emu.minimover.rig import build_rig
 from peripherals.arm import MiniMoverArm
 from peripherals.minimover import ARM_PORTS, AUX_INPUT_OFFSET, HAND, MOTOR_COUNT, MOTOR_NAMES
-from peripherals.minimover_card import MiniMoverCard, winding_list
+from peripherals.minimover_card import winding_list
 
 PROGRAM_ORG = 0x4200
 RESULT_ADDR = 0x4300        # where the IN program stores what it read
@@ -86,9 +86,8 @@ def run_checkout(arm: int = 1, card_base: int | None = None) -> CheckoutResult:
 
     first_port = ARM_PORTS[arm]
     model = MiniMoverArm()
-    card = MiniMoverCard(first_port if card_base is None else card_base, arm=model)
-    machine = Model1(ram_kb=16)
-    machine.attach_card(card)
+    rig = build_rig((arm,), arm=model, card_base=card_base)
+    machine, card = rig.machine, rig.card
 
     def run_program(code: bytes) -> None:
         machine.load(PROGRAM_ORG, code)
