@@ -731,10 +731,10 @@ class Compiler:
         t = self.advance()
         it = self.it
         if t.is_kw("STEP"):
-            args = self.expression_list(0, 7)
+            args = self.arm_arguments(7)
             if not args:
                 raise BasicError("SN")
-            self.emit(lambda: it.arm_step([a() for a in args]))
+            self.emit(lambda: it.arm_step([None if a is None else a() for a in args]))
         elif t.is_kw("CLOSE") or t.is_kw("SET"):
             args = self.expression_list(0, 1)
             d = args[0] if args else None
@@ -758,6 +758,23 @@ class Compiler:
             self.emit(lambda: it.arm_select(n()))
         else:
             raise BasicError("SN")
+
+    def arm_arguments(self, most: int) -> list:
+        """@STEP's arguments: expressions separated by commas, any of them
+        empty (None: an omitted argument; what it means is the arm host's --
+        emu.minimover.requests, docs/armbasic.md)."""
+        args = []
+        if self.at_statement_end():
+            return args
+        while True:
+            t = self.tok
+            empty = self.at_statement_end() or (t.kind == OP and t.value == ",")
+            args.append(None if empty else self.expression())
+            if not self.accept_op(","):
+                break
+        if len(args) > most:
+            raise BasicError("SN")
+        return args
 
     def expression_list(self, least: int, most: int) -> list:
         args = []

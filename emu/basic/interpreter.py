@@ -568,8 +568,9 @@ class Interpreter:
             raise BasicError("FC", str(exc)) from None
 
     def arm_step(self, values):
-        d = self._arm_int(values[0])
-        joints = [self._arm_int(v) for v in values[1:]]
+        """@STEP's evaluated arguments, None for an empty one: what they mean
+        and their ranges are the arm host's (emu.minimover.requests)."""
+        d, *joints = [None if v is None else self._arm_int(v) for v in values]
         self._arm("step", d, joints)
         return None
 
@@ -594,10 +595,7 @@ class Interpreter:
         return None
 
     def arm_select(self, n):
-        n = self._arm_int(n)
-        if n not in (1, 2):
-            raise BasicError("FC")
-        self._arm("arm", n)
+        self._arm("arm", self._arm_int(n))      # N's range (1 or 2) is the host's check
         return None
 
     # ===================================================================== running

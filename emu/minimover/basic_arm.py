@@ -7,6 +7,11 @@ reconstruction of ARMBASIC's Z-80 routines (asm/armbasic.asm) and the Table
 the table-top world.  Every @ command runs as Z-80 code on that machine, and
 its time is the emulated T-state count of that code (docs/armbasic.md).
 
+The @ statements' arguments, as the interpreter evaluated them (None for an
+empty one, ``@STEP 50,,1``), are read and checked by :mod:`emu.minimover.requests`
+-- the same reader as the command line's -- and run by
+:meth:`ArmSession.execute`; a bad one is the interpreter's ?FC ERROR.
+
 The BASIC run's one key script (``mm5 basic --keys``, emu/minimover/keyscript.py's
 format) is shared out among the commands that read the keyboard: each @SET
 takes the items up to and including the first that presses the 0 key (VII-C:
@@ -28,6 +33,8 @@ from emu.trs80.clock import CLOCK_HZ
 from emu.minimover.keyscript import KeyScript
 from emu.trs80.memory_map import RAM_START, VIDEO_START
 from emu.minimover.arm_session import CommandBudgetExceeded
+from emu.minimover.requests import (ReadRequest, ResetRequest, arm_request, close_request,
+                                    set_request, step_request)
 
 MOTORS = 6
 END_KEY = "0"
@@ -135,40 +142,43 @@ class SessionHost:
                                  f"{self.spent_tstates} T-states of @ commands")
         return cmd
 
-    def _run(self, method: str, *args, **kwargs):
+    def _run(self, request):
+        """Run one checked request (emu.minimover.requests) on the session."""
         try:
-            getattr(self.session, method)(*args, **kwargs)
+            self.session.execute(request)
         except CommandBudgetExceeded as exc:
             self._record(exc.result)
             raise
         return self._record(self.session.commands[-1])
 
-    def step(self, d: int, joints: list[int]) -> ArmCommand:
-        return self._run("step", d, *joints)
+    def step(self, d: int | None, joints: list) -> ArmCommand:
+        """@STEP with the interpreter's values, None for an empty argument."""
+        return self._run(step_request(d, joints))
 
     def close(self, d: int | None) -> ArmCommand:
-        return self._run("close", d)
+        return self._run(close_request(d))
 
     def set(self, d: int | None) -> ArmCommand:
         if self._set_index >= len(self._groups):
             raise Stop("keys", "@SET in {line}: the key script has no more keys "
                        "(manual mode would wait for the 0 key forever)")
-        group = self._groups[self._set_index]
+        request = set_request(d, keys=KeyScript(tuple(self._groups[self._set_index])))
         self._set_index += 1
-        return self._run("set", d, keys=KeyScript(tuple(group)))
+        return self._run(request)
 
     def reset(self) -> ArmCommand:
-        return self._run("reset")
+        return self._run(ResetRequest())
 
     def read(self) -> list[int]:
-        values = self.session.read()
+        values = self.session.execute(ReadRequest())
         self._record(self.session.commands[-1])
         return list(values)
 
     def arm(self, n: int) -> ArmCommand:
-        if n not in self.session.arms:
+        request = arm_request(n)
+        if request.number not in self.session.arms:
             raise UserError(f"@ARM {n}: no arm {n} is attached (mm5 basic --arms 1,2)")
-        return self._run("arm", n)
+        return self._run(request)
 
     # -- reporting ------------------------------------------------------------------
     def state(self) -> dict:
