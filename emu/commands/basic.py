@@ -63,10 +63,11 @@ def _count(text: str, what: str) -> int:
 
 def _arms(text: str) -> tuple[int, ...]:
     from emu.common.errors import UserError
-    parts = [p.strip() for p in text.split(",")]
-    if not parts or any(p not in ("1", "2") for p in parts) or len(set(parts)) != len(parts):
-        raise UserError(f"--arms {text!r}: give 1, 2 or 1,2 (VII-E)")
-    return tuple(int(p) for p in parts)
+    from emu.minimover.requests import check_arm_number
+    arms = tuple(check_arm_number(p, "--arms", text=True) for p in text.split(","))
+    if len(set(arms)) != len(arms):
+        raise UserError(f"--arms {text!r}: give 1, 2 or 1,2 (VII-E), each once")
+    return arms
 
 
 def _read_text(path: str, option: str) -> str:

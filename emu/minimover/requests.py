@@ -182,7 +182,7 @@ def check_arm_number(value, name: str = "arm number", *, text: bool = False) -> 
     elif isinstance(value, numbers.Integral) and not isinstance(value, bool):
         number = int(value)
     if number not in ARM_PORTS:
-        shown = value.strip() if isinstance(value, str) and text else repr(value)
+        shown = (value.strip() or repr(value)) if isinstance(value, str) and text else repr(value)
         raise UserError(f"{name} {shown}: choose 1 (J1 E1-E2, ports 98H-9FH = 152-159) or 2 "
                         "(J1 E1-E3, ports B8H-BFH = 184-191), VII-E")
     return number
