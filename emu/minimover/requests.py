@@ -66,8 +66,11 @@ Text forms accepted (statement text and argument text): the statement name
 after ``@`` in any case (``@step`` is ``@STEP``; a statement without its ``@``
 is refused), blanks around the fields, fields separated by commas -- or,
 when there is no comma at all, by blanks (``50 21 3``, the command line's
-way).  Numbers are read by :func:`emu.common.numbers.parse_signed_int`
-(ASCII digits only; ``7EH``, ``0x7E``, ``$7E`` also accepted).
+way).  D, J1..J6 and N are whole numbers in ASCII decimal digits with an
+optional sign (:func:`emu.common.numbers.parse_decimal`): BASIC's numbers,
+not the assembler's -- ``5O`` is refused, not read as octal 5.  Only CONT,
+the driver's word given directly (``mm5 step --cont``; no ARMBASIC argument),
+takes the number reader's other notations (``7EH``, ``0x7E``, ``$7E``).
 """
 
 from __future__ import annotations
@@ -79,7 +82,7 @@ from dataclasses import dataclass, replace
 from typing import Sequence, Union
 
 from emu.common.errors import UserError
-from emu.common.numbers import parse_signed_int
+from emu.common.numbers import parse_decimal, parse_signed_int
 from emu.minimover import driver_model as dm
 from emu.minimover.keyscript import KeyScript, parse_key_script
 from peripherals.arm import ELBOW_TO_HAND_COUPLING
@@ -115,9 +118,9 @@ def _shown(text: str) -> str:
         repr(text[:SHOWN_CHARACTERS]) + "..."
 
 
-def integer(value, name: str) -> int | None:
-    """One argument as a whole number: an int (not a bool), text through the
-    one number reader, None (or blank text) for an omitted argument."""
+def integer(value, name: str, reader=parse_decimal) -> int | None:
+    """One argument as a whole number: an int (not a bool), text in ASCII
+    decimal digits (``reader``), None (or blank text) for an omitted argument."""
     if value is None:
         return None
     if isinstance(value, str):
@@ -125,7 +128,7 @@ def integer(value, name: str) -> int | None:
         if not text:
             return None
         try:
-            return parse_signed_int(text)
+            return reader(text)
         except ValueError as exc:
             raise UserError(f"{name}: {_shown(text)} is not a whole number"
                             + (f" ({exc})" if "too long" in str(exc) else "")) from None
@@ -162,8 +165,9 @@ def delay_to_cont(delay) -> int:
 
 
 def check_cont(value, name: str = "CONT") -> int:
-    """The driver's CONT word given directly: 0..65535 (the driver model's check)."""
-    value = integer(value, name)
+    """The driver's CONT word given directly: 0..65535 (the driver model's
+    check); as text in any of the number reader's notations (126, 7EH, 0x7E)."""
+    value = integer(value, name, parse_signed_int)
     if value is None:
         raise UserError(f"{name}: missing")
     return dm.check_cont(value, name)
