@@ -75,6 +75,7 @@ def test_mm5_step_words_with_an_empty_one_match_the_statement(capsys):
 
 def test_lab_step_and_the_python_api_read_the_same():
     from emu.commands.lab import build_session
+    from emu.ui.server import Lab
 
     args = argparse.Namespace(file=None, step=["50,,1"], box=[], world=None, org=None,
                               entry=None)
@@ -82,6 +83,16 @@ def test_lab_step_and_the_python_api_read_the_same():
     assert session.step_call["joints"] == SHOULDER_ONE
     assert session.run().reason == "halt"
     assert list(session.arm.positions) == SHOULDER_ONE
+
+    # the lab page's D and J fields (emu/ui/server.py), text or JSON values
+    lab = Lab(session)
+    snap = lab.command({"op": "load", "kind": "step", "delay": "50", "joints": ",1"})
+    assert snap["step_call"]["joints"] == SHOULDER_ONE and snap["program"]["title"] == \
+        "@STEP 50,0,1"
+    snap = lab.command({"op": "load", "kind": "step", "delay": 50, "joints": [None, -1]})
+    assert snap["step_call"]["joints"] == [0, -1, 0, 0, 0, 0]
+    with pytest.raises(UserError, match="J2: 32768 is outside"):
+        lab.command({"op": "load", "kind": "step", "delay": "50", "joints": ",32768"})
 
     runner = StepRunner()
     assert runner.step(50, None, 1).steps_made == SHOULDER_ONE
