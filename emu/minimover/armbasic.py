@@ -79,7 +79,7 @@ from emu.trs80.model1 import HALT_OPCODE, HALT_TSTATES
 
 # Motors, joints and ports (VI-B / VII-E: the card's base port for @ARM 1 and
 # @ARM 2): the one set in peripherals/minimover.py.
-from peripherals.minimover import (ARM_PORTS, ELBOW, HAND, JOINT_NAMES,  # noqa: E402
+from peripherals.minimover import (ARM_PORTS, JOINT_NAMES,  # noqa: E402,F401
                                    PORT_AS_LISTED)
 from peripherals.minimover import MOTOR_COUNT as MOTORS  # noqa: E402
 from peripherals.minimover import MOTOR_NAMES  # noqa: E402
