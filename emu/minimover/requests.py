@@ -218,6 +218,20 @@ class StepRequest:
 
     name = "@STEP"
 
+    def __post_init__(self) -> None:
+        # The one set of range checks, however the request was built.
+        delay = None if self.delay is None else check_delay(self.delay)
+        if len(self.joints) != MOTOR_COUNT:
+            raise UserError(f"@STEP: {len(self.joints)} joints, six expected (J1..J6)")
+        joints = tuple(check_step_count(v, JOINT_NAMES[i]) for i, v in enumerate(self.joints))
+        compensate_hand(joints)
+        cont = None if self.cont is None else check_cont(self.cont)
+        if delay is None and cont is None:
+            raise UserError("D: missing (VII-A: @STEP D,J1,...,J6 needs the delay D)")
+        object.__setattr__(self, "delay", delay)
+        object.__setattr__(self, "joints", joints)
+        object.__setattr__(self, "cont", cont)
+
     @property
     def cont_word(self) -> int:
         """The CONT written into the driver."""
@@ -230,7 +244,7 @@ class StepRequest:
 
     def with_cont(self, cont: Value) -> "StepRequest":
         """The same @STEP with CONT given directly (checked; D stays checked)."""
-        return replace(self, cont=check_cont(cont))
+        return replace(self, cont=cont)
 
     @property
     def text(self) -> str:
@@ -250,6 +264,12 @@ class CloseRequest:
 
     name = "@CLOSE"
 
+    def __post_init__(self) -> None:
+        if self.delay is not None:
+            object.__setattr__(self, "delay", check_delay(self.delay))
+        if self.keys is not None and not isinstance(self.keys, KeyScript):
+            object.__setattr__(self, "keys", parse_key_script(self.keys, "keys"))
+
     @property
     def effective_delay(self) -> int:
         return DEFAULT_DELAY if self.delay is None else self.delay
@@ -267,6 +287,12 @@ class SetRequest:
     keys: KeyScript | None = None
 
     name = "@SET"
+
+    def __post_init__(self) -> None:
+        if self.delay is not None:
+            object.__setattr__(self, "delay", check_delay(self.delay))
+        if self.keys is not None and not isinstance(self.keys, KeyScript):
+            object.__setattr__(self, "keys", parse_key_script(self.keys, "keys"))
 
     @property
     def effective_delay(self) -> int:
@@ -301,6 +327,14 @@ class ArmRequest:
 
     name = "@ARM"
 
+    def __post_init__(self) -> None:
+        number = integer(self.number, "N")
+        if number is None:
+            raise UserError("@ARM: N missing (VII-E: @ARM 1 or @ARM 2)")
+        if number not in ARM_PORTS:
+            raise UserError(f"@ARM {number}: N must be 1 (port 152) or 2 (port 184), VII-E")
+        object.__setattr__(self, "number", number)
+
     @property
     def text(self) -> str:
         return f"@ARM {self.number}"
@@ -323,52 +357,39 @@ def _prefixed(what: str):
 def step_request(delay: Value, joints: Sequence[Value] = (), *, cont: Value = None,
                  what: str = "") -> StepRequest:
     """``@STEP`` from its values: D, then J1.. in order (None or blank text: an
-    omitted argument, 0 for a joint); ``cont``: CONT given directly."""
+    omitted argument, 0 for a joint); ``cont``: CONT given directly.  Checked
+    left to right: D, J1..J6, J6 + J3, CONT."""
     with _prefixed(what):
         joints = list(joints)
         if len(joints) > MOTOR_COUNT:
             raise UserError(f"@STEP takes at most six joints J1..J6, got {len(joints)}")
+        d = integer(delay, "D")
+        if d is not None:
+            check_delay(d)        # a D out of range is an error even when CONT is given
         values = []
         for i, value in enumerate(joints):
             value = integer(value, JOINT_NAMES[i])
             values.append(0 if value is None else check_step_count(value, JOINT_NAMES[i]))
         values += [0] * (MOTOR_COUNT - len(values))
-        cont_word = None if cont is None else check_cont(cont)
-        d = integer(delay, "D")
-        if d is None and cont_word is None:
-            raise UserError("D: missing (VII-A: @STEP D,J1,...,J6 needs the delay D)")
-        if d is not None:
-            check_delay(d)        # a D out of range is an error even when CONT is given
-        compensate_hand(values)
-        return StepRequest(d, tuple(values), cont_word)
+        return StepRequest(d, tuple(values), integer(cont, "CONT", parse_signed_int))
 
 
 def close_request(delay: Value = None, *, keys=None, what: str = "") -> CloseRequest:
+    """``@CLOSE [D]`` from its value (None: omitted, D = DEFAULT_DELAY)."""
     with _prefixed(what):
-        d = integer(delay, "D")
-        return CloseRequest(None if d is None else check_delay(d), _keys(keys))
+        return CloseRequest(integer(delay, "D"), keys)
 
 
 def set_request(delay: Value = None, *, keys=None, what: str = "") -> SetRequest:
+    """``@SET [D]`` from its value, with the key script (text or KeyScript)."""
     with _prefixed(what):
-        d = integer(delay, "D")
-        return SetRequest(None if d is None else check_delay(d), _keys(keys))
+        return SetRequest(integer(delay, "D"), keys)
 
 
 def arm_request(number: Value, *, what: str = "") -> ArmRequest:
+    """``@ARM N`` from its value."""
     with _prefixed(what):
-        n = integer(number, "N")
-        if n is None:
-            raise UserError("@ARM: N missing (VII-E: @ARM 1 or @ARM 2)")
-        if n not in ARM_PORTS:
-            raise UserError(f"@ARM {n}: N must be 1 (port 152) or 2 (port 184), VII-E")
-        return ArmRequest(n)
-
-
-def _keys(keys):
-    if keys is None or isinstance(keys, KeyScript):
-        return keys
-    return parse_key_script(keys, "keys")
+        return ArmRequest(number)
 
 
 def make_request(name: str, arguments: Sequence[Value] = (), *, keys=None,

@@ -284,6 +284,24 @@ def test_the_caller_is_named_in_front():
         rq.from_words("@STEP", ["x", "1"], "--step")
 
 
+def test_a_request_built_directly_is_checked_too():
+    assert rq.StepRequest(50, (0, 1, 0, 0, 0, 0)) == rq.parse_statement("@STEP 50,,1")
+    for bad, match in [((50, (40000, 0, 0, 0, 0, 0)), "J1: 40000"),
+                       ((50, (0, 0, 0, 0, 0)), "six expected"),
+                       ((None, (0,) * 6), "D: missing"),
+                       ((32004, (0,) * 6), "D: 32004"),
+                       ((50, (0,) * 6, 65536), "CONT: 65536")]:
+        with pytest.raises(UserError, match=match):
+            rq.StepRequest(*bad)
+    with pytest.raises(UserError, match="D: -1"):
+        rq.CloseRequest(-1)
+    with pytest.raises(UserError, match="@ARM 0"):
+        rq.ArmRequest(0)
+    with pytest.raises(UserError, match="J6"):
+        dataclasses.replace(rq.parse_statement("@STEP 0,0,0,1,0,0,32766"),
+                            joints=(0, 0, 1, 0, 0, 32767))
+
+
 def test_requests_are_frozen():
     request = rq.parse_statement("@STEP 50,,1")
     with pytest.raises(dataclasses.FrozenInstanceError):
