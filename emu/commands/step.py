@@ -156,7 +156,7 @@ def run(args) -> int:
     arm_number = requests.check_arm_number(str(args.arm), "--arm", text=True)
     if args.cont is not None:
         # --cont applies to every call; D is still checked (and shown)
-        cont = requests.check_cont(args.cont, "--cont")
+        cont = requests.cont_argument(args.cont, "--cont")
         statements = [request.with_cont(cont) for request in statements]
     if args.load_condition not in NO_SLIP_RATES:
         raise UserError(f"--load-condition {args.load_condition}: choose "

@@ -164,13 +164,17 @@ def delay_to_cont(delay) -> int:
     return dm.cont_for_delay(check_delay(delay))
 
 
-def check_cont(value, name: str = "CONT") -> int:
-    """The driver's CONT word given directly: 0..65535 (the driver model's
-    check); as text in any of the number reader's notations (126, 7EH, 0x7E)."""
+#: The driver's CONT check (emu.minimover.driver_model): one for the model and the runners.
+check_cont = dm.check_cont
+
+
+def cont_argument(value, name: str = "CONT") -> int:
+    """CONT given directly as an argument: text in any of the number reader's
+    notations (126, 7EH, 0x7E) or an int, then the driver's check."""
     value = integer(value, name, parse_signed_int)
     if value is None:
         raise UserError(f"{name}: missing")
-    return dm.check_cont(value, name)
+    return check_cont(value, name)
 
 
 def check_arm_number(value, name: str = "arm number", *, text: bool = False) -> int:
@@ -244,7 +248,7 @@ class StepRequest:
 
     def with_cont(self, cont: Value) -> "StepRequest":
         """The same @STEP with CONT given directly (checked; D stays checked)."""
-        return replace(self, cont=cont)
+        return replace(self, cont=cont_argument(cont))
 
     @property
     def text(self) -> str:
@@ -490,6 +494,6 @@ def from_words(name: str, words: Sequence[str], what: str = "") -> Request:
 __all__ = ["STATEMENTS", "STEP_MIN", "STEP_MAX", "DELAY_MIN", "DELAY_MAX", "DEFAULT_DELAY",
            "StepRequest", "CloseRequest", "SetRequest", "ResetRequest", "ReadRequest",
            "ArmRequest", "Request", "integer", "check_step_count", "check_delay",
-           "delay_to_cont", "check_cont", "check_arm_number", "compensate_hand",
+           "delay_to_cont", "check_cont", "cont_argument", "check_arm_number", "compensate_hand",
            "step_request", "close_request", "set_request", "arm_request", "make_request",
            "split_arguments", "parse_statement", "parse_arguments", "from_words"]
