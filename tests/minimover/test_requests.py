@@ -186,6 +186,9 @@ def test_cont_at_and_past_its_limits():
     request = rq.parse_statement("@STEP 50,1")
     assert request.with_cont(0).cont_word == 0 and request.with_cont(65535).cont_word == 65535
     assert request.with_cont("7EH").cont_word == 126
+    assert rq.cont_argument("0xFFFF", "--cont") == 65535
+    with pytest.raises(UserError, match="^--cont: 65536 is outside"):
+        rq.cont_argument("65536", "--cont")
     for bad in (-1, 65536):
         with pytest.raises(UserError, match=f"CONT: {bad} is outside"):
             request.with_cont(bad)
