@@ -150,8 +150,8 @@ def _emulated_time(tstates: int) -> str:
 def run(args) -> int:
     from emu.minimover import armbasic, requests
     from emu.minimover import step_analysis as sa
+    from emu.minimover.rig import check_load_condition
     from emu.common.errors import UserError
-    from peripherals.minimover import NO_SLIP_RATES
 
     statements = [requests.from_words("@STEP", [args.delay, *args.joints])]
     for n, text in enumerate(args.then, start=1):
@@ -161,9 +161,7 @@ def run(args) -> int:
         # --cont applies to every call; D is still checked (and shown)
         cont = requests.cont_argument(args.cont, "--cont")
         statements = [request.with_cont(cont) for request in statements]
-    if args.load_condition not in NO_SLIP_RATES:
-        raise UserError(f"--load-condition {args.load_condition}: choose "
-                        + ", ".join(NO_SLIP_RATES) + " (Table 3)")
+    check_load_condition(args.load_condition, "--load-condition")
     _check_output(args.events, "--events", EVENT_SUFFIXES)
     _check_output(args.vcd, "--vcd", (".vcd",))
     _check_output(args.plot, "--plot", (".png",))

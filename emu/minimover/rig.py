@@ -56,9 +56,10 @@ class Rig:
 
 
 def check_load_condition(load_condition: str, name: str = "load condition") -> str:
+    """Table 3's loads in the hand: none, half, rated."""
     if load_condition not in NO_SLIP_RATES:
-        raise UserError(f"{name} {load_condition!r}: choose " + ", ".join(NO_SLIP_RATES)
-                        + " (Table 3)")
+        shown = load_condition if name.startswith("--") else repr(load_condition)
+        raise UserError(f"{name} {shown}: choose " + ", ".join(NO_SLIP_RATES) + " (Table 3)")
     return load_condition
 
 
