@@ -86,14 +86,14 @@ def build_session(args, *, grip_fault=None):
     then build the session and run the --before statements."""
     from emu.minimover.arm_session import ArmSession
     from emu.minimover.requests import check_arm_number, parse_statement
-    from emu.minimover.rig import check_load_condition
+    from emu.minimover.rig import GRIP_SWITCH_FAULTS, check_load_condition
     from emu.common.numbers import parse_int
     from peripherals.arm import ArmPose
     from peripherals.world import build_world, load_world_file, parse_box_spec
 
     arm_number = check_arm_number(str(args.arm), "--arm", text=True)
     check_load_condition(args.load_condition, "--load-condition")
-    if grip_fault not in (None, "open", "shorted"):
+    if grip_fault not in GRIP_SWITCH_FAULTS:
         raise UserError(f"--grip-fault {grip_fault}: choose open or shorted (II-E step 10)")
     statements = [parse_statement(text, f"--before #{n}")
                   for n, text in enumerate(args.before, start=1)]
