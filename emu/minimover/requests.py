@@ -33,6 +33,12 @@ A bad argument is one :class:`emu.common.errors.UserError` line naming it
 the caller's ``what`` in front (``--before #1: ...``); the BASIC interpreter
 reports it as ``?FC ERROR``.
 
+The range checks run in each request's ``__post_init__``, so a request built
+directly (``StepRequest(50, (0, 1, 0, 0, 0, 0))``) or changed with
+``dataclasses.replace`` is checked the same; the builders below
+(:func:`parse_statement`, :func:`parse_arguments`, :func:`from_words`,
+:func:`make_request`, :func:`step_request` ...) only read the forms.
+
 Empty arguments -- what ``@STEP 50,,1`` means
 ---------------------------------------------
 
