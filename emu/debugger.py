@@ -54,6 +54,7 @@ from typing import Iterable, Mapping
 from emu.common.errors import UserError
 from emu.machine import NO_LIMIT, NO_SP_LIMIT
 from emu.common.numbers import parse_int
+from emu.common.symbols import read_symbol_file
 from emu.z80.disasm import disassemble_one
 import signal
 import threading
@@ -118,39 +119,11 @@ class SourceMap:
 
     @classmethod
     def from_symbol_file(cls, path) -> "SourceMap":
-        """Read ``NAME EQU value`` lines (what ``mm5 asm --symbols`` writes);
-        ``;`` starts a comment, blank lines are skipped.  Anything else, or a
-        value outside 0000H-FFFFH, is a one-line UserError naming the file and
-        line."""
-        try:
-            with open(path, "rb") as handle:
-                raw = handle.read(1 << 20 + 1)
-        except OSError as exc:
-            raise UserError(f"--symbols {path}: cannot read it: {exc.strerror or exc}") from None
-        if len(raw) > 1 << 20:
-            raise UserError(f"--symbols {path}: larger than 1 MiB, not a symbol file")
-        text = raw.decode("latin-1")
-        symbols: dict[str, int] = {}
-        for number, line in enumerate(text.splitlines(), 1):
-            code = line.split(";", 1)[0].strip()
-            if not code:
-                continue
-            words = code.split()
-            if len(words) != 3 or words[1].upper() not in ("EQU", "=", "DEFL"):
-                raise UserError(f"{path}:{number}: not a symbol line (expected NAME EQU "
-                                f"value): {line.strip()[:60]!r}")
-            name, value_text = words[0].rstrip(":").upper(), words[2]
-            if not name or not (name[0].isalpha() or name[0] in "_.?@$"):
-                raise UserError(f"{path}:{number}: {words[0]!r} is not a symbol name")
-            try:
-                value = parse_int(value_text)
-            except ValueError:
-                raise UserError(f"{path}:{number}: {value_text!r} is not a number") from None
-            if not 0 <= value <= 0xFFFF:
-                raise UserError(f"{path}:{number}: {name} = {value_text} is outside "
-                                "0000H-FFFFH")
-            symbols[name] = value
-        return cls(symbols, None, str(path))
+        """The symbols of a symbol file (what ``mm5 asm --symbols`` writes, and
+        the variants :mod:`emu.common.symbols` documents: the one reader that
+        ``mm5 disasm --symbols`` uses too).  Any problem is a one-line
+        UserError naming the file and line."""
+        return cls(read_symbol_file(path).by_name(), None, str(path))
 
     def merged(self, other: "SourceMap") -> "SourceMap":
         return SourceMap({**self.symbols, **other.symbols}, {**self.lines, **other.lines},

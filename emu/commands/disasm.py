@@ -56,8 +56,9 @@ def parse_range(text: str, symbols: dict | None = None) -> tuple[int, int]:
 
 def run(args) -> int:
     from emu.common.errors import UserError
-    from emu.z80.disasm import listing, read_symbols
-    from tools.assemble import parse_address_argument, read_source
+    from emu.common.symbols import read_symbol_file
+    from emu.z80.disasm import listing
+    from tools.assemble import parse_address_argument
     from tools.objformats import load_image
 
     org = None if args.org is None else parse_address_argument("--org", args.org)
@@ -69,7 +70,7 @@ def run(args) -> int:
         length = _number("--length", args.length)
     symbols = None
     if args.symbols:
-        symbols = read_symbols(read_source(args.symbols), args.symbols)
+        symbols = read_symbol_file(args.symbols).by_address()
     ranges = [parse_range(text, symbols) for text in args.data]
     image = load_image(args.file, args.format, org, max_bytes, default_org=0, length=length)
     out = []
