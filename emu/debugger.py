@@ -814,3 +814,84 @@ class interrupt_on_sigint:
         if self._previous is not None:
             signal.signal(signal.SIGINT, self._previous)
             self._previous = None
+
+
+# ---------------------------------------------------------------------------
+# A whole run: to HALT, --until or the budget, stopping at breakpoints on the way
+# ---------------------------------------------------------------------------
+
+#: How far a run with a progress callback goes between two calls.  The run is
+#: cut only at instruction boundaries the plain loop stops at anyway, so a run
+#: with progress ends at the same T-state, in the same state, as one without.
+PROGRESS_CHUNK_TSTATES = 20_000_000
+
+
+@dataclass
+class RunOutcome:
+    """How :func:`run_program` ended.
+
+    ``stop``: ``'halt'``, ``'until'`` (the address was reached), ``'budget'``
+    (spent; also a HALT that ended past it: ``late_halt``) or ``'stopped'``;
+    ``state``: the CPU's at the end; ``spent``: T-states of the run;
+    ``breaks``: the :class:`Stop` of every breakpoint on the way."""
+
+    stop: str
+    state: dict
+    spent: int
+    late_halt: bool = False
+    breaks: list = field(default_factory=list)
+
+
+def run_program(machine, max_tstates: int, source: SourceMap | None = None,
+                breaks: Iterable[int] = (), until: int | None = None,
+                on_break=None, progress=None) -> RunOutcome:
+    """Run ``machine`` until HALT, ``until`` or ``max_tstates`` (whole
+    instructions: a HALT that ends past the budget is a spent budget).
+
+    Without breakpoints and ``until`` it is the machine's plain, check-free
+    loop (``progress(done_tstates)`` is called every
+    :data:`PROGRESS_CHUNK_TSTATES` when given); with them the debugger's
+    checked loop, ``on_break(stop)`` at each breakpoint, the run going on."""
+    cpu = machine.cpu
+    breaks = list(breaks)
+    start = cpu.tstates
+    limit = start + max_tstates
+    stops = []
+    if not breaks and until is None:
+        reason = _plain_run(machine, limit, progress)
+    else:
+        debugger = Debugger(machine, source)
+        for address in breaks:
+            debugger.add_breakpoint("exec", address)
+        while True:
+            left = limit - cpu.tstates
+            if left <= 0:
+                reason = "until"
+                break
+            stop = debugger.run(left) if until is None else debugger.run_to(until, left)
+            if stop.reason != "breakpoint":
+                reason = {"budget": "until", "reached": "reached"}.get(stop.reason, stop.reason)
+                break
+            stops.append(stop)
+            if on_break is not None:
+                on_break(stop)
+    state = cpu.get_state()
+    spent = state["tstates"] - start
+    late_halt = reason == "halt" and spent > max_tstates
+    if late_halt:
+        reason = "until"                    # the HALT ended past the budget
+    stop_name = {"until": "budget", "reached": "until"}.get(reason, reason)
+    return RunOutcome(stop_name, state, spent, late_halt, stops)
+
+
+def _plain_run(machine, limit: int, progress) -> str:
+    """machine.run_until(limit), in chunks with ``progress`` calls when given."""
+    if progress is None:
+        return machine.run_until(limit)
+    cpu = machine.cpu
+    start = cpu.tstates
+    while True:
+        reason = machine.run_until(min(limit, cpu.tstates + PROGRESS_CHUNK_TSTATES))
+        progress(cpu.tstates - start)
+        if reason != "until" or cpu.tstates >= limit:
+            return reason

@@ -12,8 +12,11 @@ from __future__ import annotations
 
 import json
 
+from emu.common.errors import UserError
+from emu.trs80.clock import CLOCK_HZ
 from emu.trs80.video import framed
-from emu.z80.cycles import format_states
+from emu.z80.cycles import CycleEngine, format_states
+from emu.z80.vcd import BusRecorder, write_bus_vcd
 from emu.z80.disasm import disassemble_one
 
 REGISTER_PAIRS = (("AF", "a", "f"), ("BC", "b", "c"), ("DE", "d", "e"), ("HL", "h", "l"))
@@ -176,3 +179,55 @@ def end_line(record: dict, source) -> str:
     if end == "instructions":
         return f"-- stopped after {record['budget']} instructions ({spent} T-states)"
     return f"-- interrupted at {pc:04X}H after {spent} T-states"
+
+
+# ---------------------------------------------------------------------------
+# What mm5 run and mm5 trace say at the end of a run, and the bus they record
+# ---------------------------------------------------------------------------
+
+def budget_message(budget: int, state: dict, spent: int, late_halt: bool,
+                   until_text: str | None) -> str:
+    """The one error line of a spent T-state budget (run and trace say the same)."""
+    if late_halt:
+        return (f"T-state budget of {budget} spent: the HALT at "
+                f"{(state['pc'] - 1) & 0xFFFF:04X}H ended after {spent} T-states; "
+                "raise --max-tstates")
+    goal = "HALT" if until_text is None else f"--until {until_text}"
+    return (f"T-state budget of {budget} spent without reaching {goal} "
+            f"(PC={state['pc']:04X}H after {spent} T-states); raise --max-tstates")
+
+
+def instruction_budget_message(budget: int, state: dict, spent: int, has_until: bool) -> str:
+    """The one error line of a spent instruction budget (mm5 trace)."""
+    return (f"instruction budget of {budget} spent at PC={state['pc']:04X}H ({spent} "
+            "T-states) without reaching " + ("--until" if has_until else "HALT")
+            + "; raise --max-instructions")
+
+
+def break_lines(source, stop) -> list[str]:
+    """A --break stop of mm5 run: where, when, the instruction, the registers."""
+    return ([f"-- break at {where_text(source, stop.pc)}, T={stop.tstates}: "
+             f"{stop.location['instruction']}"]
+            + ["   " + line for line in register_lines(stop.state)])
+
+
+def bus_recorder(path: str | None):
+    """A BusRecorder for ``--vcd path`` (the name checked first), else None."""
+    if not path:
+        return None
+    if path != "-" and not path.lower().endswith(".vcd"):
+        raise UserError(f"--vcd {path}: the file name must end in .vcd")
+    return BusRecorder()
+
+
+def record_bus(machine, sink) -> None:
+    """Run ``machine`` on the cycle-level engine, every T-state's bus state to ``sink``."""
+    machine.cycle_engine = CycleEngine(machine.cpu, sink=sink)
+
+
+def write_bus(path: str, recorder, end_tstate: int) -> str | None:
+    """Write the VCD of a run that recorded the bus; the line to tell the user."""
+    if recorder is None:
+        return None
+    write_bus_vcd(path, recorder, CLOCK_HZ, end_tstate=end_tstate)
+    return f"bus pins, {end_tstate - (recorder.first or 0)} T-states (VCD, ns) -> {path}"

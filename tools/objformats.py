@@ -83,7 +83,8 @@ def trs80_system_tape(segments, entry: int, name: str) -> bytes:
 
 
 # --------------------------------------------------------------------------
-# Reading: the one loader of program images (mm5 disasm, mm5 run, mm5 trace).
+# Reading: the one loader of program images (mm5 disasm, mm5 run, mm5 trace;
+# the lab's and the monitor's sessions can call load_program the same way).
 
 IMAGE_FORMATS = ("auto", "raw", "hex", "cmd")
 MAX_IMAGE_FILE_BYTES = 4 * 65536   # a full 64K image is 64 KiB raw, ~65 KiB /CMD, ~180 KiB HEX
@@ -286,3 +287,20 @@ def load_image(path: str, fmt: str = "auto", org: int | None = None,
     if org + len(data) > 0x10000:
         raise UserError(f"{path}: {len(data)} bytes at {org:04X}H run past 0FFFFH")
     return LoadedImage([(org, data)], None, "raw", path)
+
+
+def load_program(path: str, fmt: str = "auto", org: int | None = None,
+                 entry: int | None = None,
+                 max_bytes: int = MAX_IMAGE_FILE_BYTES) -> LoadedImage:
+    """:func:`load_image` for a run: the image with its start address settled --
+    ``entry`` if given, else the HEX or /CMD file's own, else a raw binary's
+    ``org``.  A HEX or /CMD file without a start address (a /CMD that ends in
+    an 03H record, a HEX file with no 03/05 record) needs ``entry``: one clear
+    UserError says so."""
+    image = load_image(path, fmt, org, max_bytes)
+    start = entry if entry is not None else (image.entry if image.format != "raw" else org)
+    if start is None:
+        raise UserError(f"{path}: the {image.format.upper()} file has no start address: "
+                        "give --entry")
+    image.entry = start
+    return image

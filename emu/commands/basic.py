@@ -43,7 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--tstates", metavar="N",
                         help="T-state budget for the @ commands (default: 60 s "
                              "of emulated time)")
-    from emu.commands.run import add_engine_argument
+    from emu.commands._options import add_engine_argument
     add_engine_argument(parser)
     parser.add_argument("--json", action="store_true",
                         help="print the run as JSON: output, @ commands with emulated "

@@ -42,7 +42,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "entry by entry (address, data where the test gives one, pins) too")
     single.add_argument("--quiet", "-q", action="store_true",
                         help="print only the final 'N passed, M failed' line")
-    from emu.commands.run import add_engine_argument
+    from emu.commands._options import add_engine_argument
     add_engine_argument(single)
     single.add_argument("--max-failures", type=_non_negative, default=None, metavar="N",
                         help="print at most N failing tests (all are still run and counted)")

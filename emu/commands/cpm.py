@@ -65,7 +65,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from emu.common.files import input_path
 
     parser.add_argument("file", metavar="FILE.com", type=input_path, help="the CP/M program")
-    from emu.commands.run import add_engine_argument
+    from emu.commands._options import add_engine_argument
     add_engine_argument(parser)
     parser.add_argument("--max-tstates", type=tstates_arg, default=DEFAULT_MAX_TSTATES, metavar="N",
                         help=f"T-state budget (default {DEFAULT_MAX_TSTATES:.0e}, about 9 minutes "

@@ -15,9 +15,9 @@ from __future__ import annotations
 import argparse
 import sys
 
-from emu.commands import run as run_command
-from emu.common.files import atomic_write, output_path
-from emu.tracing import LastStep, screen_lines, trace_lines, trace_records, where_text  # noqa: F401
+from emu.commands._options import add_run_arguments, debug_targets, load_program, machine_options
+from emu.common.files import output_path
+from emu.common.numbers import tstates_arg
 
 NAME = "trace"
 HELP = """Trace a program instruction by instruction: T-state, address, bytes, mnemonic, registers, port I/O:
@@ -36,8 +36,8 @@ DEFAULT_MAX_INSTRUCTIONS = 10_000
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    run_command.add_arguments(parser)
-    parser.add_argument("--max-instructions", type=run_command.parse_budget,
+    add_run_arguments(parser)
+    parser.add_argument("--max-instructions", type=tstates_arg,
                         default=DEFAULT_MAX_INSTRUCTIONS, metavar="N",
                         help=f"instruction budget (default {DEFAULT_MAX_INSTRUCTIONS}); "
                              "spent = exit 2 after the trace")
@@ -50,7 +50,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _with_screen(lines, machine, as_json: bool):
     """--screen: the trace, then the Model I's screen as it is at the end."""
+    # start-up: imported only once a trace runs (mm5 --help)
     import json
+
+    from emu.tracing import screen_lines
 
     yield from lines
     if as_json:
@@ -60,19 +63,22 @@ def _with_screen(lines, machine, as_json: bool):
 
 
 def run(args) -> int:
-    from emu.debugger import interrupt_on_sigint
+    # start-up: the emulator is imported only once a trace is asked for (mm5 --help)
     from emu.common.errors import BudgetExceeded
+    from emu.common.files import atomic_write
+    from emu.debugger import interrupt_on_sigint
+    from emu.tracing import (LastStep, budget_message, bus_recorder, instruction_budget_message,
+                             record_bus, trace_lines, trace_records, where_text, write_bus)
+    from peripherals.machines import build_machine
 
-    blocks, entry = run_command.load_program(args)
-    source, breaks, until = run_command.debug_targets(args)
-    recorder = run_command.bus_recorder(args)
-    machine = run_command.build_machine(args, blocks, entry)
+    image = load_program(args)
+    source, breaks, until = debug_targets(args)
+    recorder = bus_recorder(args.vcd)
+    machine = build_machine(machine_options(args), image.blocks, image.entry)
     last = None
     if args.cycles or recorder is not None:
-        from emu.z80.cycles import CycleEngine
-
         last = LastStep(recorder)
-        machine.cycle_engine = CycleEngine(machine.cpu, sink=last)
+        record_bus(machine, last)
     ends = []
     with interrupt_on_sigint(machine) as sigint:
         records = trace_records(machine, args.max_instructions, args.max_tstates,
@@ -102,18 +108,18 @@ def run(args) -> int:
             atomic_write(args.output, fill)
             print(f"{len(written) - (0 if args.json else 1)} trace lines written to "
                   f"{args.output}", file=sys.stderr if args.json else sys.stdout)
-    run_command.write_bus(args, recorder, machine.cpu.tstates)
+    told = write_bus(args.vcd, recorder, machine.cpu.tstates)
+    if told:
+        print(told, file=sys.stderr)
     end = ends[-1]
     state = machine.cpu.get_state()
     if end["end"] == "budget":
         until_text = None if until is None else where_text(source, until)
-        raise BudgetExceeded(run_command.budget_message(args.max_tstates, state, end["tstates"],
-                                                        end.get("late_halt", False), until_text))
+        raise BudgetExceeded(budget_message(args.max_tstates, state, end["tstates"],
+                                            end.get("late_halt", False), until_text))
     if end["end"] == "instructions":
-        raise BudgetExceeded(f"instruction budget of {args.max_instructions} spent at "
-                             f"PC={state['pc']:04X}H ({end['tstates']} T-states) without "
-                             "reaching " + ("HALT" if until is None else "--until")
-                             + "; raise --max-instructions")
+        raise BudgetExceeded(instruction_budget_message(args.max_instructions, state,
+                                                        end["tstates"], until is not None))
     if end["end"] == "stopped":
         sys.stderr.write(f"mm5 trace: interrupted at PC={state['pc']:04X}H\n")
         return 130

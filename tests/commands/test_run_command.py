@@ -115,7 +115,7 @@ def test_cmd_written_by_mm5_asm_runs_on_the_model1(tmp_path, capsys):
 def test_progress_line_on_a_terminal_ends_where_the_plain_run_ends(tmp_path, capsys, monkeypatch):
     """A long run shows a progress line when stderr is a terminal; cutting the
     run into chunks for it changes nothing: same T-state, same registers."""
-    import emu.commands.run as run_command
+    import emu.debugger as debugger
     import emu.common.progress as progress
 
     # LD BC,0 / loop: DEC BC / LD A,B / OR C / JR NZ,loop / HALT: 1,703,945 T
@@ -124,7 +124,7 @@ def test_progress_line_on_a_terminal_ends_where_the_plain_run_ends(tmp_path, cap
     argv = ["run", path, "--org", "4200H", "--machine", "model1", "--ram", "16"]
     plain = run_json(capsys, argv)
     monkeypatch.setattr(progress, "wanted", lambda stream=None, quiet=False: not quiet)
-    monkeypatch.setattr(run_command, "PROGRESS_CHUNK_TSTATES", 100_000)
+    monkeypatch.setattr(debugger, "PROGRESS_CHUNK_TSTATES", 100_000)
     assert main(argv + ["--json"]) == 0
     captured = capsys.readouterr()
     chunked = json.loads(captured.out)
