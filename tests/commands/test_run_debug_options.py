@@ -132,7 +132,8 @@ def test_bad_break_targets_are_one_line_errors(built, capsys, command, argv, mes
 def test_malformed_symbol_file_names_file_and_line(built, tmp_path, capsys):
     binary, _ = built
     bad = tmp_path / "bad.sym"
-    bad.write_text("LOOP EQU 4204H\nLOOP 4204H\n")
+    # ("LOOP 4204H", a linker's NAME value pair, is a symbol line: emu/common/symbols.py)
+    bad.write_text("LOOP EQU 4204H\nLOOP IS 4204H\n")
     code, _, err = run_cmd(capsys, ["run", binary, "--org", "4200H", "--symbols", str(bad),
                                     "--break", "LOOP"])
     assert code == 2 and f"{bad}:2: not a symbol line" in err and err.count("\n") == 1
