@@ -15,6 +15,9 @@ refused with a message instead of reaching ``int()``'s 4,300-digit limit.
 from __future__ import annotations
 
 import argparse
+import re
+
+from emu.common.errors import UserError
 
 MAX_DIGITS = 80   # 64 binary digits of a 64-bit budget, with room to spare
 
@@ -111,3 +114,25 @@ def tstates_arg(text: str) -> int:
         raise argparse.ArgumentTypeError(
             f"{text!r} is more than 1e15 T-states (about 18 years of emulated time)")
     return value
+
+
+def parse_int_list(text: str | None, default, option: str, lo: int, hi: int) -> list[int]:
+    """'0,50,100' (or blanks between) through the one number reader (7EH, 0x7E,
+    -5 too), each value in ``lo..hi``; ``default`` when ``text`` is None.  A
+    bad field, a value out of range or an empty list is one UserError naming
+    ``option``."""
+    if text is None:
+        return list(default)
+    values = []
+    for field in [f for f in re.split(r"[,\s]+", text.strip()) if f]:
+        try:
+            value = parse_signed_int(field)
+        except ValueError:
+            shown = repr(field) if len(field) <= 40 else repr(field[:40]) + "..."
+            raise UserError(f"{option}: {shown} is not a whole number") from None
+        if not lo <= value <= hi:
+            raise UserError(f"{option}: {value} is outside {lo}..{hi}")
+        values.append(value)
+    if not values:
+        raise UserError(f"{option}: no values given")
+    return values
