@@ -8,7 +8,12 @@ never copied into the project (see its README).
 from __future__ import annotations
 
 import os
+from functools import partial
 from pathlib import Path
+
+from emu.common.errors import UserError
+from emu.z80.cpu import Z80
+from emu.z80.singlestep import find_test_files, format_difference, run_file  # noqa: F401
 
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
 
@@ -22,3 +27,13 @@ def conformance_dir() -> Path | None:
         if path.is_dir():
             return path
     return None
+
+
+def singlestep_results(path, engine: str | None = None, cycles: bool = False) -> list:
+    """Every test of one SingleStepTests file run on the ``engine`` (emu/z80/singlestep.py
+    ``run_file``; ``cycles``: on the cycle-level bus engine, each T-state checked).
+    A file that holds no test is a UserError: "0 passed, 0 failed" would read as a pass."""
+    results = run_file(path, partial(Z80, engine=engine), cycles=cycles)
+    if not results:
+        raise UserError(f"{path}: holds no tests (an empty list); nothing was checked")
+    return results

@@ -345,6 +345,19 @@ def _zex_lines(text: str) -> list[str]:
     return [line.strip("\r") for line in text.split("\n") if line.strip("\r")]
 
 
+def cpm_harness(program: bytes, out: TextIO | None = None,
+                engine: str | None = None) -> CpmHarness:
+    """A :class:`CpmHarness` on the Z-80 ``engine`` (emu/z80/cpu.py ENGINES; None: the default)."""
+    return CpmHarness(program, out, partial(Z80, engine=engine))
+
+
+def zex_summary(results: Sequence["ZexTestResult"], jobs: int) -> str:
+    """The last line of a parallel ZEX run: how many passed, the T-states in all."""
+    passed = sum(result.ok for result in results)
+    return (f"{passed} of {len(results)} OK; {sum(r.tstates for r in results)} T-states "
+            f"over {len(results)} one-test runs, {jobs} at a time")
+
+
 def run_zex_test(program: bytes, index: int, engine: str | None = None,
                  max_tstates: int = DEFAULT_MAX_TSTATES) -> ZexTestResult:
     """ZEX test ``index`` alone (the table rewritten to hold just it), from a
@@ -353,7 +366,7 @@ def run_zex_test(program: bytes, index: int, engine: str | None = None,
 
 
     out = io.StringIO()
-    harness = CpmHarness(program, out, partial(Z80, engine=engine))
+    harness = cpm_harness(program, out, engine)
     [name] = harness.select_zex_tests([index])
     result = harness.run(max_tstates)
     lines = _zex_lines(out.getvalue())

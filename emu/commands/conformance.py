@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from emu.commands._options import add_engine_argument
+
 NAME = "conformance"
 HELP = """Run conformance suites on the Z-80 core, e.g. SingleStepTests files or folders:
   mm5 conformance singlestep ../shared/conformance/singlestep --max-failures 20"""
@@ -42,20 +44,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "entry by entry (address, data where the test gives one, pins) too")
     single.add_argument("--quiet", "-q", action="store_true",
                         help="print only the final 'N passed, M failed' line")
-    from emu.commands._options import add_engine_argument
     add_engine_argument(single)
     single.add_argument("--max-failures", type=_non_negative, default=None, metavar="N",
                         help="print at most N failing tests (all are still run and counted)")
 
 
 def _run_singlestep(args) -> int:
-    from functools import partial
-
-    from emu.z80.cpu import Z80
-    from emu.z80.singlestep import find_test_files, format_difference, run_file
-
-    from emu.common.errors import UserError
+    # start-up: the Z-80 core is imported only once a suite runs (mm5 --help)
     from emu.common.progress import Progress
+    from emu.conformance_data import find_test_files, format_difference, singlestep_results
 
     files = find_test_files(args.paths)  # bad paths fail before anything runs
     out = sys.stdout
@@ -65,11 +62,11 @@ def _run_singlestep(args) -> int:
     bar = Progress("mm5 conformance", len(files), unit=" files", quiet=args.quiet)
     for done, path in enumerate(files):
         bar.update(done, path.name)
-        results = run_file(path, partial(Z80, engine=args.engine), cycles=args.cycles)
-        if not results:
-            # An empty suite proves nothing: "0 passed, 0 failed" would read as a pass.
+        try:
+            results = singlestep_results(path, args.engine, args.cycles)
+        except BaseException:
             bar.close()
-            raise UserError(f"{path}: holds no tests (an empty list); nothing was checked")
+            raise
         for result in results:
             if result.passed:
                 passed += 1

@@ -11,6 +11,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from emu.commands._options import add_engine_argument
+from emu.common.files import input_path
 from emu.common.numbers import tstates_arg
 
 NAME = "cpm"
@@ -41,8 +43,9 @@ def _jobs_arg(text: str) -> int:
 
 
 def _run_parallel(args, program: bytes, out) -> int:
-    from emu.cpm import run_zex_tests_in_parallel, zex_indices
+    # start-up: the emulator is imported only once a run is asked for (mm5 --help)
     from emu.common.errors import UserError
+    from emu.cpm import run_zex_tests_in_parallel, zex_indices, zex_summary
 
     try:
         indices = zex_indices(program, args.zex_test) if args.zex_test else None
@@ -55,17 +58,12 @@ def _run_parallel(args, program: bytes, out) -> int:
 
     results = run_zex_tests_in_parallel(program, indices, jobs=args.jobs, engine=args.engine,
                                         max_tstates=args.max_tstates, on_result=show)
-    passed = sum(result.ok for result in results)
-    out.write(f"{passed} of {len(results)} OK; {sum(r.tstates for r in results)} T-states "
-              f"over {len(results)} one-test runs, {args.jobs} at a time\n")
-    return 0 if passed == len(results) else 1
+    out.write(zex_summary(results, args.jobs) + "\n")
+    return 0 if all(result.ok for result in results) else 1
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from emu.common.files import input_path
-
     parser.add_argument("file", metavar="FILE.com", type=input_path, help="the CP/M program")
-    from emu.commands._options import add_engine_argument
     add_engine_argument(parser)
     parser.add_argument("--max-tstates", type=tstates_arg, default=DEFAULT_MAX_TSTATES, metavar="N",
                         help=f"T-state budget (default {DEFAULT_MAX_TSTATES:.0e}, about 9 minutes "
@@ -96,9 +94,10 @@ def _console(stream):
 
 
 def run(args) -> int:
-    from emu.cpm import CpmHarness, load_com, zex_tests
+    # start-up: the emulator is imported only once a run is asked for (mm5 --help)
     from emu.common.errors import BudgetExceeded, UserError
     from emu.common.progress import Progress
+    from emu.cpm import cpm_harness, load_com, zex_tests
 
     program = load_com(args.file)
     out = _console(sys.stdout)
@@ -108,10 +107,7 @@ def run(args) -> int:
         return 0
     if args.jobs is not None:
         return _run_parallel(args, program, out)
-    from functools import partial
-
-    from emu.z80.cpu import Z80
-    harness = CpmHarness(program, out, partial(Z80, engine=args.engine))
+    harness = cpm_harness(program, out, args.engine)
     if args.zex_test:
         try:
             harness.select_zex_tests(args.zex_test)
