@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import sys
 
-from emu.common.numbers import address_arg
+from emu.commands._options import add_entry_argument, add_org_argument
 
 NAME = "lab"
 HELP = """The lab in your browser: listing, registers, latch lamps, the arm side-on and from above, Figure 29's timeline, the 64x16 screen:
@@ -25,9 +25,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--step", nargs="+", metavar="N", default=None,
                         help="D J1 .. J6: the driver prepared for @STEP D,J1,...,J6 "
                              "(default 50 21 3, Figure 29)")
-    parser.add_argument("--org", type=address_arg, metavar="ADDR",
-                        help="load address of a raw binary, or origin of a source (default 4200H)")
-    parser.add_argument("--entry", type=address_arg, metavar="ADDR", help="start address")
+    add_org_argument(parser, help="load address of a raw binary, or origin of a source "
+                                  "(default 4200H)")
+    add_entry_argument(parser, help="start address")
     parser.add_argument("--box", action="append", default=[], metavar="[NAME=]X,Y,SX,SY,SZ[,ROT[,Z]]",
                         help="a box on the table for the arm to meet (inches, degrees; repeatable; "
                              "peripherals/world.py)")
