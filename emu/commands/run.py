@@ -12,10 +12,9 @@ import argparse
 import json
 import sys
 
-from emu.commands._options import (DEFAULT_MAX_TSTATES, add_debug_arguments,  # noqa: F401
-                                   add_engine_argument, add_run_arguments, debug_targets,
-                                   load_program, machine_options)
-from emu.common.numbers import address_arg as parse_address, tstates_arg as parse_budget  # noqa: F401
+from emu.commands._options import add_run_arguments, debug_targets, load_program, machine_options
+# mm5 step still takes --engine from here (emu/commands/step.py is the requests branch's)
+from emu.commands._options import add_engine_argument  # noqa: F401
 
 NAME = "run"
 HELP = """Run a raw binary (or a TRS-80 /CMD file) until HALT; print the final registers and T-states:
