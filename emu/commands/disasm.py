@@ -8,6 +8,9 @@ load_image), the symbols (emu/common/symbols.py), the listing
 from emu.commands._options import IMAGE_FORMATS, add_org_argument
 from emu.common.files import input_path
 
+# start-up: this module imports the library inside its functions, so that
+# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
+
 NAME = "disasm"
 HELP = """Disassemble a program image with addresses, bytes and T-states.
 The format (raw binary, Intel HEX, TRS-80 /CMD) is read from the content; --format forces it.
