@@ -5,11 +5,11 @@ load_image), the symbols (emu/common/symbols.py), the listing
 (tools/disassembly.py over emu/z80/disasm.py) -- and the printing.
 """
 
-from emu.commands._options import IMAGE_FORMATS, add_org_argument
-from emu.common.files import input_path
-
 # start-up: this module imports the library inside its functions, so that
 # `mm5 --help` and an argument error import no emulator (docs/architecture.md).
+
+from emu.commands._options import IMAGE_FORMATS, add_org_argument
+from emu.common.files import input_path
 
 NAME = "disasm"
 HELP = """Disassemble a program image with addresses, bytes and T-states.

@@ -10,7 +10,8 @@ import pytest
 import asm
 from emu.cli import main as mm5_main
 from emu.common.errors import UserError
-from emu.z80.disasm import listing, read_symbols
+from emu.common.symbols import parse_symbols
+from emu.z80.disasm import listing
 from tools.assemble import assemble_file, output_bytes
 from tools.objformats import (detect_format, intel_hex, load_image, read_intel_hex,
                               trs80_cmd)
@@ -132,10 +133,11 @@ def test_mm5_disasm_symbols_and_data_ranges(images, capsys):
 
 
 def test_symbol_file_prefers_labels_to_constants():
+    """mm5 disasm names an address from the one symbol reader (emu/common/symbols.py)."""
     text = "DEL EQU 0000H ; absolute 0000\nZERO EQU 0 ; code-relative 0000'\nX: EQU 10H\n7000H START\n"
-    assert read_symbols(text) == {0: "ZERO", 0x10: "X", 0x7000: "START"}
-    with pytest.raises(UserError, match=r"s.sym:1: expected NAME EQU VALUE"):
-        read_symbols("what is this\n", "s.sym")
+    assert parse_symbols(text).by_address() == {0: "ZERO", 0x10: "X", 0x7000: "START"}
+    with pytest.raises(UserError, match=r"s.sym:1: not a symbol line"):
+        parse_symbols("what is this\n", "s.sym")
 
 
 def test_data_range_inside_an_instruction_cuts_it():
