@@ -13,7 +13,7 @@ from pathlib import Path
 
 from emu.common.errors import UserError
 from emu.z80.cpu import Z80
-from emu.z80.singlestep import find_test_files, format_difference, run_file  # noqa: F401
+from emu.z80.singlestep import run_file
 
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
 

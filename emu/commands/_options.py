@@ -10,6 +10,8 @@
   :func:`machine_options`;
 * :func:`add_vcd_argument`: ``--vcd`` for the Z-80 bus pins (run, trace);
 * :func:`add_debug_arguments`: ``--break --until --symbols`` (run, trace);
+* :func:`add_max_tstates_argument`, :func:`add_quiet_argument`: a T-state budget
+  and the progress line's silencer (run, trace, cpm, monitor; cpm, timing);
 * :func:`add_run_arguments`: all of run's options in run's order (run, trace).
 
 The ARMBASIC commands' ``--arm/--events/--plot`` are theirs (_armbasic_cli.py).
@@ -104,14 +106,31 @@ def add_debug_arguments(parser: argparse.ArgumentParser) -> None:
                              "for labels in --break/--until and at the stops")
 
 
+def add_max_tstates_argument(parser: argparse.ArgumentParser, default: int = DEFAULT_MAX_TSTATES,
+                             help: str | None = None) -> None:
+    """--max-tstates N: a T-state budget (1e9 style accepted; emu.common.numbers.tstates_arg)."""
+    parser.add_argument("--max-tstates", type=tstates_arg, default=default, metavar="N",
+                        help=help if help is not None
+                        else f"T-state budget (default {default:.0e}); spent = error")
+
+
+#: the help of --quiet where it silences only the progress line
+QUIET_HELP = "no progress line on stderr (there is none unless stderr is a terminal)"
+
+
+def add_quiet_argument(parser: argparse.ArgumentParser, short: bool = True,
+                       help: str = QUIET_HELP) -> None:
+    """--quiet (and -q): no progress line."""
+    parser.add_argument(*(("--quiet", "-q") if short else ("--quiet",)), action="store_true",
+                        help=help)
+
+
 def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     """Everything ``mm5 run`` takes, in its order (mm5 trace takes it all too)."""
     add_load_arguments(parser)
-    parser.add_argument("--max-tstates", type=tstates_arg, default=DEFAULT_MAX_TSTATES,
-                        metavar="N",
-                        help=f"T-state budget (default {DEFAULT_MAX_TSTATES:.0e}); spent = error")
-    parser.add_argument("--quiet", action="store_true",
-                        help="no progress line on stderr (it shows only when stderr is a terminal)")
+    add_max_tstates_argument(parser)
+    add_quiet_argument(parser, short=False,
+                       help="no progress line on stderr (it shows only when stderr is a terminal)")
     add_machine_arguments(parser)
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
     add_engine_argument(parser)

@@ -55,7 +55,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def _run_singlestep(args) -> int:
     # start-up: the Z-80 core is imported only once a suite runs (mm5 --help)
     from emu.common.progress import Progress
-    from emu.conformance_data import find_test_files, format_difference, singlestep_results
+    from emu.conformance_data import singlestep_results
+    from emu.z80.singlestep import find_test_files, format_difference
 
     files = find_test_files(args.paths)  # bad paths fail before anything runs
     out = sys.stdout

@@ -14,9 +14,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from emu.commands._options import add_engine_argument
+from emu.commands._options import add_engine_argument, add_max_tstates_argument, add_quiet_argument
 from emu.common.files import input_path
-from emu.common.numbers import tstates_arg
 
 NAME = "cpm"
 HELP = """Run a CP/M .COM program at 0100h (BDOS 2 and 9 print), stream its output, end with the T-states:
@@ -68,10 +67,10 @@ def _run_parallel(args, program: bytes, out) -> int:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("file", metavar="FILE.com", type=input_path, help="the CP/M program")
     add_engine_argument(parser)
-    parser.add_argument("--max-tstates", type=tstates_arg, default=DEFAULT_MAX_TSTATES, metavar="N",
-                        help=f"T-state budget (default {DEFAULT_MAX_TSTATES:.0e}, about 9 minutes "
-                             "emulated; a whole ZEXDOC/ZEXALL needs about 4.7e10: give "
-                             "--max-tstates 1e11); 1e9 style accepted")
+    add_max_tstates_argument(parser, DEFAULT_MAX_TSTATES,
+                             help=f"T-state budget (default {DEFAULT_MAX_TSTATES:.0e}, about 9 "
+                                  "minutes emulated; a whole ZEXDOC/ZEXALL needs about 4.7e10: "
+                                  "give --max-tstates 1e11); 1e9 style accepted")
     parser.add_argument("--zex-test", action="append", type=_zex_item, metavar="NAME|INDEX",
                         help="ZEXDOC/ZEXALL only: run just this test (its printed name or 0-based "
                              "table index, see --zex-list); repeatable")
@@ -81,8 +80,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="ZEXDOC/ZEXALL only: run each test on its own machine, N worker "
                              "processes at a time (same lines as one whole run; --max-tstates "
                              "is then each test's budget)")
-    parser.add_argument("--quiet", "-q", action="store_true",
-                        help="no progress line on stderr (there is none unless stderr is a terminal)")
+    add_quiet_argument(parser)
 
 
 def _console(stream):

@@ -16,8 +16,8 @@ HELP = """A debugger prompt on a program or on the Table 17 driver prepared for 
 
 
 def add_arguments(parser) -> None:
+    from emu.commands._options import add_max_tstates_argument
     from emu.commands.lab import add_arguments as add_session_arguments
-    from emu.common.numbers import tstates_arg
 
     add_session_arguments(parser)
     # the lab's server options do not apply here
@@ -29,8 +29,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--commands", metavar="FILE",
                         help="run the commands in FILE (one a line, # comments) instead of "
                              "prompting; stdin that is not a terminal is read the same way")
-    parser.add_argument("--max-tstates", type=tstates_arg, default=10**8, metavar="N",
-                        help="T-state budget of each run command (default 1e8)")
+    add_max_tstates_argument(parser, 10**8, help="T-state budget of each run command (default 1e8)")
 
 
 def run(args) -> int:

@@ -16,6 +16,7 @@ import argparse
 import json
 import sys
 
+from emu.commands._options import add_quiet_argument
 from emu.common.files import output_path
 # the defaults shown in --help (this imports the experiment at start-up)
 from emu.minimover.timing_experiment import DEFAULT_CONTS, DEFAULT_DELAYS, DEFAULT_STEPS
@@ -33,8 +34,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              + ",".join(map(str, DEFAULT_CONTS)) + "; 0 = 65536 turns)")
     parser.add_argument("--steps", default=str(DEFAULT_STEPS), metavar="N",
                         help=f"steps per motor in each measurement, 2..1000 (default {DEFAULT_STEPS})")
-    parser.add_argument("--quiet", "-q", action="store_true",
-                        help="no progress line on stderr (there is none unless stderr is a terminal)")
+    add_quiet_argument(parser)
     parser.add_argument("--arm", default="1", metavar="1|2", help="@ARM 1 or 2 (default 1)")
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
     parser.add_argument("--plot", metavar="FILE.png", type=output_path,
