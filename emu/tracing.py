@@ -204,6 +204,16 @@ def instruction_budget_message(budget: int, state: dict, spent: int, has_until: 
             + "; raise --max-instructions")
 
 
+def with_screen(lines, machine, as_json: bool = False):
+    """``lines`` (a trace's), then the Model I's screen as it is at the end:
+    one JSON object ``{"screen": [...]}`` with ``as_json``, else framed."""
+    yield from lines
+    if as_json:
+        yield json.dumps({"screen": machine.render_screen().split("\n")})
+    else:
+        yield from screen_lines(machine)
+
+
 def break_lines(source, stop) -> list[str]:
     """A --break stop of mm5 run: where, when, the instruction, the registers."""
     return ([f"-- break at {where_text(source, stop.pc)}, T={stop.tstates}: "

@@ -51,27 +51,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "address, data, pins r w m i 1 f (/RD /WR /MREQ /IORQ /M1 /RFSH)")
 
 
-def _with_screen(lines, machine, as_json: bool):
-    """--screen: the trace, then the Model I's screen as it is at the end."""
-    # start-up: imported only once a trace runs (mm5 --help)
-    import json
-
-    from emu.tracing import screen_lines
-
-    yield from lines
-    if as_json:
-        yield json.dumps({"screen": machine.render_screen().split("\n")})
-    else:
-        yield from screen_lines(machine)
-
-
 def run(args) -> int:
     # start-up: the emulator is imported only once a trace is asked for (mm5 --help)
     from emu.common.errors import BudgetExceeded
     from emu.common.files import atomic_write
     from emu.debugger import interrupt_on_sigint
     from emu.tracing import (LastStep, budget_message, bus_recorder, instruction_budget_message,
-                             record_bus, trace_lines, trace_records, where_text, write_bus)
+                             record_bus, trace_lines, trace_records, where_text, with_screen,
+                             write_bus)
     from peripherals.machines import build_machine
 
     image = load_program(args)
@@ -96,7 +83,7 @@ def run(args) -> int:
 
         lines = trace_lines(watched(), source, args.json)
         if args.screen:
-            lines = _with_screen(lines, machine, args.json)
+            lines = with_screen(lines, machine, args.json)
         if not args.output:
             for line in lines:
                 sys.stdout.write(line + "\n")
