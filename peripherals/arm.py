@@ -104,6 +104,9 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from emu.common.errors import UserError
+from emu.common.numbers import parse_finite
+
 from peripherals import kinematics as kin
 from peripherals import run_record
 from peripherals.minimover import MOTOR_IDENTIFIERS
@@ -195,6 +198,22 @@ class ArmPose:
         """Pose from Cartesian fingertip coordinates (inches) by Table 9."""
         t = kin.backward_solution(x, y, z, pitch_deg, roll_deg)
         return cls(*t, hand_opening_in=hand_opening_in)
+
+    @classmethod
+    def parse(cls, text: str, option: str = "--start") -> "ArmPose":
+        """``X,Y,Z,P,R[,G]``: a fingertip point (inches), pitch and roll
+        (degrees) and the hand opening G (inches, default 1), as every
+        command's ``--start`` takes it; a bad one is one UserError naming
+        ``option``."""
+        fields = [f for f in text.replace(" ", "").split(",") if f]
+        if len(fields) not in (5, 6):
+            raise UserError(f"{option} {text}: expected X,Y,Z,P,R[,G] (inches, degrees)")
+        values = [parse_finite(f, f"{option} {text}") for f in fields]
+        try:
+            return cls.from_fingertip(*values[:5],
+                                      hand_opening_in=values[5] if len(values) == 6 else 1.0)
+        except ValueError as exc:
+            raise UserError(f"{option} {text}: {exc}") from None
 
 
 # Table 13's initialisation point, statement 10000: DATA 5,0,0,-90,0 --

@@ -401,6 +401,21 @@ def build_world(boxes: Sequence[Box]) -> World:
     return World(list(boxes))
 
 
+def world_from(world_file: str | None = None, box_specs: Sequence[str] = ()) -> World | None:
+    """The world a command's ``--world FILE`` and ``--box SPEC`` options
+    describe: the file's boxes, then each spec's (numbered after them), stacked
+    by :func:`build_world`; None for the bare table."""
+    boxes = [] if world_file is None else list(load_world_file(world_file).boxes)
+    for n, spec in enumerate(box_specs, start=len(boxes) + 1):
+        boxes.append(parse_box_spec(spec, "--box", n))
+    if not boxes:
+        return None
+    try:
+        return build_world(boxes)
+    except UserError as exc:
+        raise UserError(f"--box: {exc}") from None
+
+
 def load_world_file(path: str) -> World:
     """A JSON (or TOML) file: ``{"boxes": [{"name": "A", "x": 6, "y": 2,
     "size": [1, 1, 1], "rotation_deg": 0, "z": 0}, ...]}`` (name, rotation_deg

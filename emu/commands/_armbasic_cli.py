@@ -8,7 +8,6 @@ from __future__ import annotations
 # `mm5 --help` and an argument error import no emulator (docs/architecture.md).
 
 import json
-import os
 import sys
 
 from emu.common.errors import UserError
@@ -60,36 +59,17 @@ def add_keys_argument(parser, what: str) -> None:
                         help="fault the grip switch as II-E step 10 describes")
 
 
-def _number(text: str, what: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise UserError(f"{what}: {text!r} is not a number") from None
-    if not value == value or value in (float("inf"), float("-inf")):
-        raise UserError(f"{what}: {text!r} is not a finite number")
-    return value
-
-
-def _check_output(path, option, suffixes) -> None:
-    """The name's ending (the rest -- folder, links, inputs -- is emu.common.files's)."""
-    from emu.common.files import STDOUT, check_output
-    if path is None:
-        return
-    if path != STDOUT and suffixes is not None and \
-            os.path.splitext(path)[1].lower() not in suffixes:
-        raise UserError(f"{option} {path}: the name must end in " + " or ".join(suffixes))
-    check_output(path, option)
-
-
 def build_session(args, *, grip_fault=None):
     """Check every option (nothing runs, nothing is written, on a bad one),
     then build the session and run the --before statements."""
+    from emu.common.files import check_named_output
+    from emu.common.numbers import parse_finite, parse_int
     from emu.minimover.arm_session import ArmSession
+    from emu.minimover.keyscript import ms_to_tstates
     from emu.minimover.requests import check_arm_number, parse_statement
     from emu.minimover.rig import GRIP_SWITCH_FAULTS, check_load_condition
-    from emu.common.numbers import parse_int
     from peripherals.arm import ArmPose
-    from peripherals.world import build_world, load_world_file, parse_box_spec
+    from peripherals.world import world_from
 
     arm_number = check_arm_number(str(args.arm), "--arm", text=True)
     check_load_condition(args.load_condition, "--load-condition")
@@ -105,37 +85,15 @@ def build_session(args, *, grip_fault=None):
             raise UserError(f"--memory-size {args.memory_size}: {exc}") from None
     budget = None
     if args.budget_ms is not None:
-        from emu.minimover.keyscript import ms_to_tstates
-        ms = _number(args.budget_ms, "--budget-ms")
+        ms = parse_finite(args.budget_ms, "--budget-ms")
         if ms <= 0:
             raise UserError(f"--budget-ms {args.budget_ms}: must be positive")
         budget = max(1, ms_to_tstates(ms))
-    pose = None
-    if args.start is not None:
-        fields = [f for f in args.start.replace(" ", "").split(",") if f]
-        if len(fields) not in (5, 6):
-            raise UserError(f"--start {args.start}: expected X,Y,Z,P,R[,G]")
-        values = [_number(f, "--start") for f in fields]
-        try:
-            pose = ArmPose.from_fingertip(*values[:5], hand_opening_in=values[5]
-                                          if len(values) == 6 else 1.0)
-        except ValueError as exc:
-            raise UserError(f"--start {args.start}: {exc}") from None
-    boxes = []
-    world = None
-    if args.world is not None:
-        world = load_world_file(args.world)
-        boxes = list(world.boxes)
-    for n, spec in enumerate(args.box, start=len(boxes) + 1):
-        boxes.append(parse_box_spec(spec, "--box", n))
-    if boxes:
-        try:
-            world = build_world(boxes)
-        except UserError as exc:
-            raise UserError(f"--box: {exc}") from None
-    _check_output(args.events, "--events", EVENT_SUFFIXES)
-    _check_output(args.vcd, "--vcd", (".vcd",))
-    _check_output(args.plot, "--plot", (".png",))
+    pose = None if args.start is None else ArmPose.parse(args.start, "--start")
+    world = world_from(args.world, args.box)
+    check_named_output(args.events, "--events", EVENT_SUFFIXES)
+    check_named_output(args.vcd, "--vcd", (".vcd",))
+    check_named_output(args.plot, "--plot", (".png",))
     try:
         session = ArmSession(arms=(arm_number,), load_condition=args.load_condition,
                              memory_size=memory_size, pose=pose, world=world,
@@ -147,21 +105,11 @@ def build_session(args, *, grip_fault=None):
     return session, results
 
 
-def _as_result(session, item):
-    """StepCalls are reported through their CommandResult."""
-    from emu.minimover.armbasic import StepCall
-    if isinstance(item, StepCall):
-        for result in session.commands:
-            if getattr(result, "step_call", None) is item:
-                return result
-    return item
-
-
 def finish(session, results, args, stopped: str | None = None) -> int:
     """Print the report, write the outputs; ``stopped`` is the budget message."""
-    from emu.minimover.arm_report import report_json, report_text
+    from emu.minimover.arm_report import command_results, report_json, report_text, write_outputs
 
-    results = [_as_result(session, r) for r in results]
+    results = command_results(session, results)
     if args.json:
         data = report_json(session, results)
         if stopped:
@@ -170,7 +118,7 @@ def finish(session, results, args, stopped: str | None = None) -> int:
         sys.stdout.write("\n")
     else:
         sys.stdout.write(report_text(session, results))
-    written = write_outputs(session, results, args)
+    written = write_outputs(session, results, events=args.events, vcd=args.vcd, plot=args.plot)
     if not args.json:
         for line in written:
             print(line)
@@ -178,34 +126,6 @@ def finish(session, results, args, stopped: str | None = None) -> int:
         print(f"mm5 {args.command}: stopped: {stopped}", file=sys.stderr)
         return 1
     return 0
-
-
-def write_outputs(session, results, args) -> list[str]:
-    from emu.minimover.step_analysis import plot_step_timing
-
-    arm = session.current_arm
-    timed = [r for r in results if not isinstance(r, tuple)]
-    written = []
-    if arm is None:
-        return written
-    if args.events:
-        if args.events.lower().endswith(".npz"):
-            arm.write_npz(args.events)
-        else:
-            arm.write_events_csv(args.events)
-        written.append(f"step events ({len(arm.step_events)} rows, tstate = absolute machine "
-                       f"T-state) -> {args.events}")
-    if args.vcd:
-        end = timed[-1].end_tstate if timed else session.tstates
-        arm.write_vcd(args.vcd, end_tstate=end)
-        written.append(f"winding lines of the six latches (VCD, ns) -> {args.vcd}")
-    if args.plot:
-        if not timed:
-            raise UserError("--plot: no command to plot")
-        plot_step_timing(timed, args.plot, title="; ".join(r.command for r in timed),
-                         origin_name=timed[0].command.split()[0])
-        written.append(f"step timing diagram -> {args.plot}")
-    return written
 
 
 def run_one(args, action) -> int:

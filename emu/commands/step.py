@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 
 from emu.common.files import output_path
@@ -45,9 +44,6 @@ EVENT_SUFFIXES = (".csv", ".npz")
 #: The default budget of a whole ``mm5 step`` run, all its @STEPs together: the
 #: same as ``mm5 run``'s, about 9.4 minutes of emulated time.
 DEFAULT_MAX_TSTATES = 10**9
-#: Above this many T-states (about a minute of emulated time) the command
-#: says on stderr how long the run will be before it starts.
-LONG_RUN_TSTATES = 10**8
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -113,122 +109,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 # The @STEP arguments (D J1 .. J6, each --then) are read and checked by
 # emu.minimover.requests, the one reader of ARMBASIC's statements.
 
-def _check_output(path: str | None, option: str, suffixes: tuple[str, ...] | None) -> None:
-    from emu.common.errors import UserError
-
-    if path is None:
-        return
-    if suffixes is not None and os.path.splitext(path)[1].lower() not in suffixes:
-        raise UserError(f"{option} {path}: the name must end in " + " or ".join(suffixes))
-    folder = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(folder):
-        raise UserError(f"{option} {path}: folder {folder} does not exist")
-    if os.path.isdir(path):
-        raise UserError(f"{option} {path}: is a folder")
-
-
-def _count(value: int) -> str:
-    """5.59e10 style for a large count, as --max-tstates accepts it."""
-    if value < 100_000:
-        return str(value)
-    return f"{value:.3g}".replace("e+0", "e").replace("e+", "e")
-
-
-def _emulated_time(tstates: int) -> str:
-    from emu.trs80.clock import tstates_to_seconds
-
-    seconds = tstates_to_seconds(tstates)
-    if seconds >= 3600:
-        return f"{seconds / 3600:.1f} h"
-    if seconds >= 60:
-        return f"{seconds / 60:.1f} min"
-    return f"{seconds:.1f} s"
-
-
-# --------------------------------------------------------------------------- running
-
-def run(args) -> int:
-    from emu.minimover import armbasic, requests
-    from emu.minimover import step_analysis as sa
-    from emu.minimover.rig import check_load_condition
-    from emu.common.errors import UserError
-
-    statements = [requests.from_words("@STEP", [args.delay, *args.joints])]
-    for n, text in enumerate(args.then, start=1):
-        statements.append(requests.parse_arguments("@STEP", text, f"--then #{n}"))
-    arm_number = requests.check_arm_number(str(args.arm), "--arm", text=True)
-    if args.cont is not None:
-        # --cont applies to every call; D is still checked (and shown)
-        cont = requests.cont_argument(args.cont, "--cont")
-        statements = [request.with_cont(cont) for request in statements]
-    check_load_condition(args.load_condition, "--load-condition")
-    _check_output(args.events, "--events", EVENT_SUFFIXES)
-    _check_output(args.vcd, "--vcd", (".vcd",))
-    _check_output(args.plot, "--plot", (".png",))
-    if args.plot:
-        sa.require_matplotlib("--plot")
-    load = None if args.load is None else parse_address(args.load)
-    # Every statement was checked before the first one runs: nothing half done.
-    expected = sum(sa.expected_tstates(list(request.del_words), request.cont_word)
-                   for request in statements)
-    if expected > args.max_tstates:
-        raise UserError(f"the run needs about {_count(expected)} T-states "
-                        f"({_emulated_time(expected)} of emulated time), more than "
-                        f"--max-tstates {_count(args.max_tstates)}: raise --max-tstates to run it")
-    if expected >= LONG_RUN_TSTATES:
-        print(f"mm5 step: about {_emulated_time(expected)} of emulated time "
-              f"({_count(expected)} T-states); this takes a while", file=sys.stderr, flush=True)
-
-    if args.bus and not args.vcd:
-        raise UserError("--bus: only with --vcd FILE (the bus pins go into that VCD)")
-    runner = armbasic.StepRunner(arm_number, load_address=load,
-                                 load_condition=args.load_condition,
-                                 as_listed=args.as_listed, engine=args.engine)
-    args.bus_recorder = None
-    if args.bus:
-        from emu.z80.cycles import CycleEngine
-        from emu.z80.vcd import BusRecorder
-
-        args.bus_recorder = BusRecorder()
-        runner.machine.cycle_engine = CycleEngine(runner.machine.cpu, sink=args.bus_recorder)
-    if args.trace:
-        calls = _traced_calls(runner, statements, args.trace)
-    else:
-        calls = [runner.run(request) for request in statements]
-    if args.json:
-        json.dump(sa.step_report(runner, calls), sys.stdout, indent=1)
-        sys.stdout.write("\n")
-    else:
-        sys.stdout.write(report_text(runner, calls))
-    written = write_outputs(runner, calls, args)
-    if not args.json:
-        for line in written:
-            print(line)
-    return 0
-
-
-def _traced_calls(runner, statements, path) -> list:
-    """--trace: the same calls, stepped and written to ``path`` whole (emu/minimover/steptrace.py)."""
-    from emu.common.files import atomic_write
-    from emu.minimover.steptrace import traced
-
-    calls, counts = [], []
-
-    def fill(handle):
-        with traced(runner, handle) as tracer:
-            for request in statements:
-                handle.write(f"-- {request.text}\n")
-                calls.append(runner.run(request))
-                handle.write(f"-- STEP began at T={calls[-1].start_tstate}, returned at "
-                             f"T={calls[-1].end_tstate} ({calls[-1].tstates} T)\n")
-            counts.append(tracer.count)
-
-    atomic_write(path, fill)
-    print(f"{counts[0]} instructions traced, with their Table 17 lines -> {path}",
-          file=sys.stderr)
-    return calls
-
-
 def parse_address(text: str) -> int:
     from emu.common.errors import UserError
     from emu.common.numbers import address_arg
@@ -239,151 +119,55 @@ def parse_address(text: str) -> int:
         raise UserError(f"--load: {exc}") from None
 
 
-def write_outputs(runner, calls, args) -> list[str]:
-    from emu.minimover import step_analysis as sa
+# --------------------------------------------------------------------------- running
 
-    written = []
-    if args.events:
-        if args.events.lower().endswith(".npz"):
-            runner.arm.write_npz(args.events)
-        else:
-            runner.arm.write_events_csv(args.events)
-        written.append(f"step events ({len(runner.arm.step_events)} rows, tstate = absolute "
-                       f"machine T-state; STEP began at {calls[0].start_tstate}) -> {args.events}")
-    if args.vcd:
-        recorder = getattr(args, "bus_recorder", None)
-        runner.arm.write_vcd(args.vcd, end_tstate=calls[-1].end_tstate,
-                             extra_signals=() if recorder is None else recorder.signals())
-        written.append(f"the six latches (windings, latch values, step markers"
-                       f"{'; Z-80 bus pins' if recorder is not None else ''}; VCD, ns) -> {args.vcd}")
+def run(args) -> int:
+    from emu.common.errors import UserError
+    from emu.common.files import check_named_output
+    from emu.minimover import armbasic, requests
+    from emu.minimover import step_analysis as sa
+    from emu.minimover import step_report
+    from emu.minimover.rig import check_load_condition
+
+    statements = [requests.from_words("@STEP", [args.delay, *args.joints])]
+    for n, text in enumerate(args.then, start=1):
+        statements.append(requests.parse_arguments("@STEP", text, f"--then #{n}"))
+    arm_number = requests.check_arm_number(str(args.arm), "--arm", text=True)
+    if args.cont is not None:
+        # --cont applies to every call; D is still checked (and shown)
+        cont = requests.cont_argument(args.cont, "--cont")
+        statements = [request.with_cont(cont) for request in statements]
+    check_load_condition(args.load_condition, "--load-condition")
+    check_named_output(args.events, "--events", EVENT_SUFFIXES)
+    check_named_output(args.vcd, "--vcd", (".vcd",))
+    check_named_output(args.plot, "--plot", (".png",))
     if args.plot:
-        sa.plot_step_timing(calls, args.plot)
-        written.append(f"step timing diagram (Figure 29 style) -> {args.plot}")
-    return written
-
-
-# --------------------------------------------------------------------------- rendering
-
-def _describe_port(runner) -> str:
-    from peripherals.minimover import ARM_JUMPERS
-
-    base = runner.card_base
-    return (f"arm {runner.arm_number}: card J1 {ARM_JUMPERS[runner.arm_number]}, ports "
-            f"{base:02X}H-{base + 7:02X}H ({base}-{base + 7})")
-
-
-def report_text(runner, calls) -> str:
-    from emu.minimover import step_analysis as sa
-    from emu.z80.isa import hex_number
-    from peripherals.minimover import HAND, JOINT_NAMES, MOTOR_COUNT, MOTOR_NAMES, PORT_AS_LISTED
-
-    model = sa.model_figures()
-    out = []
-    add = out.append
-    where = (f"driver at {runner.load_address:04X}H-{runner.load_address + runner.image_length - 1:04X}H "
-             f"(STEP {runner.step_address:04X}H, TABP {runner.tabp_address:04X}H), "
-             f"CALL stub at {runner.stub_address:04X}H")
-    add(f"MiniMover-5 on a TRS-80 Model I ({runner.machine.ram_kb}K), {_describe_port(runner)}")
-    add(f"  {where}; load in the hand: {runner.load_condition}")
-    if runner.as_listed:
-        add(f"  --as-listed: PORT = {hex_number(PORT_AS_LISTED, 2)} as printed in Table 17, "
-            f"the card answers {runner.card_base:02X}H-{runner.card_base + 7:02X}H (VI-B)")
-    for call in calls:
-        add("")
-        add(call.command)
-        if not call.cont_given:
-            add(f"  D = {call.delay} -> CONT = {call.cont}  ({model['cont_rule']}: "
-                "the nearest one-motor pass to 1.2 + 0.03 D ms, docs/driver.md section 7)")
-        else:
-            add(f"  CONT = {call.cont} given directly"
-                + (" (0 = 65536 delay turns, the LONGEST delay)" if call.cont == 0 else "")
-                + (f"; D = {call.delay} is only shown beside VII-A's 1.2 + 0.03 D"
-                   if call.delay is not None else ""))
-        if call.del_words[HAND] != call.joints[HAND]:
-            add(f"  J6 compensated for the elbow (VII-A, IV-C): DEL[5] = J6 + "
-                f"{runner.coupling} x J3 = {call.del_words[HAND]}")
-        add(f"  {'motor':<15}{'asked':>7}{'sent':>7}{'latched':>9}{'moved':>7}"
-            f"{'slipped':>9}{'stalled':>9}")
-        made, slipped, stalled = call.steps_made, call.slipped, call.stalled
-        latched = call.latch_counts
-        for m in range(MOTOR_COUNT):
-            if not (call.joints[m] or call.del_words[m] or latched[m]):
-                continue
-            add(f"  {MOTOR_NAMES[m] + ' (' + JOINT_NAMES[m] + ')':<15}"
-                f"{call.joints[m]:>7}{call.del_words[m]:>7}{latched[m]:>9}{made[m]:>7}"
-                f"{slipped[m]:>9}{stalled[m]:>9}")
-        dominant = call.dominant_motor
-        if dominant is not None:
-            passes = max(abs(n) for n in call.del_words)
-            for m in range(MOTOR_COUNT):
-                stepped = call.passes_stepped(m)
-                if m == dominant or not stepped or len(stepped) > 12:
-                    continue
-                add(f"  {MOTOR_NAMES[m]} latched on passes "
-                    + ", ".join(map(str, stepped))
-                    + f" of {passes} (the DDA of XI-B spreads its steps evenly through the "
-                    f"{MOTOR_NAMES[dominant]}'s)")
-        add(f"  emulated time: {call.ms:.3f} ms ({call.tstates} T-states from STEP's first "
-            "T-state to the end of its RET)")
-        summary = sa.period_summary(call)
-        if summary and summary["intervals"]:
-            name = MOTOR_NAMES[summary["motor"]]
-            parts = [f"{i['tstates']} T = {i['ms']:.4f} ms x{i['count']}"
-                     for i in summary["intervals"][:4]]
-            more = len(summary["intervals"]) - 4
-            add(f"  step period ({name}, the dominant motor): " + ", ".join(parts)
-                + (f", ... ({more} more values)" if more > 0 else ""))
-            manual = summary["manual_ms"]
-            line = f"    mean {summary['mean_ms']:.4f} ms"
-            if manual is not None:
-                line += (f"   VII-A: 1.2 + 0.03 x {call.delay} = {manual:.4f} ms "
-                         f"({1000.0 * (summary['mean_ms'] - manual):+.1f} us)")
-            add(line)
-            if len(summary["intervals"]) > 1:
-                add(f"    (each other motor stepping in a pass adds {model['step_extra_tstates']} T "
-                    f"= {model['step_extra_ms']:.4f} ms to it: the driver's idle branch is not "
-                    "\"equal time\", docs/driver.md section 8)")
-        if call.unclaimed_writes:
-            ports = sorted({p for p, _, _ in call.unclaimed_writes})
-            add(f"  {len(call.unclaimed_writes)} OUTs to ports nothing answers: "
-                + ", ".join(hex_number(p, 2) for p in ports))
-    if runner.as_listed:
-        add("")
-        moved = sum(abs(v) for c in calls for v in c.steps_made)
-        add(f"--as-listed: {'no motor moved' if moved == 0 else f'{moved} half-steps moved (!)'}"
-            f"; {len(runner.card.latch_events)} latch writes reached the card. "
-            "Unclaimed ports written:")
-        for entry in runner.unclaimed_summary():
-            add(f"  {hex_number(entry['port'], 2)} ({entry['port']}): {entry['count']} writes, "
-                f"first at T {entry['first_tstate'] - calls[0].start_tstate} after STEP, values "
-                + " ".join(hex_number(v, 1) for v in entry["values"]))
-    diagram = sa.text_diagram(calls)
-    if diagram:
-        add("")
-        add("step timing (cf. Figure 29; | steps made, x slipped, s stalled, ! made and lost):")
-        out.extend(diagram)
-    add("")
-    out.extend(_final_pose_lines(runner))
-    return "\n".join(out) + "\n"
-
-
-def _final_pose_lines(runner) -> list[str]:
-    arm = runner.arm
-    angles = arm.joint_angles_deg()
-    tip, tip_mm = arm.fingertip(), arm.fingertip(mm=True)
-    lines = ["final pose (Table 6 steps -> degrees, Table 8 forward solution, Table 7 lengths):",
-             "  base theta1 {:+.2f} deg   shoulder theta2 {:+.2f} deg   elbow theta3 {:+.2f} deg"
-             .format(*angles[:3]),
-             f"  wrist theta4 {angles[3]:+.2f} / theta5 {angles[4]:+.2f} deg  ->  pitch "
-             f"{arm.pitch_deg:+.2f} deg, roll {arm.roll_deg:+.2f} deg",
-             f"  hand opening {arm.hand_opening_in:.3f} in"
-             + ("  (grip switch closed)" if arm.grip_switch_closed else ""),
-             f"  fingertip x {tip.x:.3f} in, y {tip.y:.3f} in, z {tip.z:.3f} in   "
-             f"({tip_mm.x:.1f}, {tip_mm.y:.1f}, {tip_mm.z:.1f} mm)"]
-    return lines
-
-
-def report_json(runner, calls) -> dict:
-    """The JSON document (:func:`emu.minimover.step_analysis.step_report`)."""
-    from emu.minimover import step_analysis as sa
-    return sa.step_report(runner, calls)
+        sa.require_matplotlib("--plot")
+    load = None if args.load is None else parse_address(args.load)
+    # Every statement was checked before the first one runs: nothing half done.
+    warning = step_report.check_budget(statements, args.max_tstates)
+    if warning:
+        print(f"mm5 step: {warning}", file=sys.stderr, flush=True)
+    if args.bus and not args.vcd:
+        raise UserError("--bus: only with --vcd FILE (the bus pins go into that VCD)")
+    runner = armbasic.StepRunner(arm_number, load_address=load,
+                                 load_condition=args.load_condition,
+                                 as_listed=args.as_listed, engine=args.engine)
+    recorder = runner.record_bus() if args.bus else None
+    if args.trace:
+        calls, count = step_report.traced_calls(runner, statements, args.trace)
+        print(f"{count} instructions traced, with their Table 17 lines -> {args.trace}",
+              file=sys.stderr)
+    else:
+        calls = [runner.run(request) for request in statements]
+    if args.json:
+        json.dump(sa.step_report(runner, calls), sys.stdout, indent=1)
+        sys.stdout.write("\n")
+    else:
+        sys.stdout.write(step_report.report_text(runner, calls))
+    written = step_report.write_outputs(runner, calls, events=args.events, vcd=args.vcd,
+                                        plot=args.plot, bus_recorder=recorder)
+    if not args.json:
+        for line in written:
+            print(line)
+    return 0

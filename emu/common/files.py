@@ -123,6 +123,17 @@ def check_output(path: str, option: str | None = None,
                             "choose another output name")
 
 
+def check_named_output(path: str | None, option: str, suffixes=None) -> None:
+    """An output option's file name: its ending one of ``suffixes`` (any
+    case; None: any name), then everything :func:`check_output` checks."""
+    if path is None:
+        return
+    if path != STDOUT and suffixes is not None and \
+            os.path.splitext(path)[1].lower() not in suffixes:
+        raise UserError(f"{option} {path}: the name must end in " + " or ".join(suffixes))
+    check_output(path, option)
+
+
 def _option_name(dest: str) -> str:
     return ("-o/--output" if dest == "output" else "--" + dest.replace("_", "-"))
 

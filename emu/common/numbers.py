@@ -136,3 +136,15 @@ def parse_int_list(text: str | None, default, option: str, lo: int, hi: int) -> 
     if not values:
         raise UserError(f"{option}: no values given")
     return values
+
+
+def parse_finite(text: str, what: str) -> float:
+    """A finite decimal number (``2.5``, ``-90``, ``1e3``): anything else, NaN
+    and infinities included, is one UserError naming ``what``."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise UserError(f"{what}: {text!r} is not a number") from None
+    if value != value or value in (float("inf"), float("-inf")):
+        raise UserError(f"{what}: {text!r} is not a finite number")
+    return value

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from emu.minimover import armbasic as ab
 from emu.minimover import driver_model as dm
+from emu.common.errors import UserError
+from emu.minimover.step_analysis import plot_step_timing
 from emu.trs80.clock import CLOCK_HZ
 
 # ------------------------------------------------------------------------- reports
@@ -127,3 +129,44 @@ def report_json(session, results) -> dict:
 
 
 __all__ = ["report_text", "report_json", "command_lines", "pose_lines", "period_lines"]
+
+
+def command_results(session, items) -> list:
+    """The results to report for what a session ran: a StepCall (a StepRunner
+    call inside the session) is reported through its CommandResult."""
+    out = []
+    for item in items:
+        if isinstance(item, ab.StepCall):
+            item = next((r for r in session.commands
+                         if getattr(r, "step_call", None) is item), item)
+        out.append(item)
+    return out
+
+
+def write_outputs(session, results, *, events=None, vcd=None, plot=None) -> list[str]:
+    """The files ``mm5 reset/read/close/set`` were asked for, of the current
+    arm: step events (.csv/.npz), the latches' VCD, the step timing plot; one
+    line per file written, for the report."""
+    arm = session.current_arm
+    timed = [r for r in results if not isinstance(r, tuple)]
+    written = []
+    if arm is None:
+        return written
+    if events:
+        if events.lower().endswith(".npz"):
+            arm.write_npz(events)
+        else:
+            arm.write_events_csv(events)
+        written.append(f"step events ({len(arm.step_events)} rows, tstate = absolute machine "
+                       f"T-state) -> {events}")
+    if vcd:
+        end = timed[-1].end_tstate if timed else session.tstates
+        arm.write_vcd(vcd, end_tstate=end)
+        written.append(f"winding lines of the six latches (VCD, ns) -> {vcd}")
+    if plot:
+        if not timed:
+            raise UserError("--plot: no command to plot")
+        plot_step_timing(timed, plot, title="; ".join(r.command for r in timed),
+                         origin_name=timed[0].command.split()[0])
+        written.append(f"step timing diagram -> {plot}")
+    return written

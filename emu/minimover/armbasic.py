@@ -76,6 +76,8 @@ from emu.common.errors import BudgetExceeded, UserError
 from emu.trs80.clock import tstates_to_ms
 from emu.trs80.memory_map import RAM_START
 from emu.trs80.model1 import HALT_OPCODE, HALT_TSTATES
+from emu.z80.cycles import CycleEngine
+from emu.z80.vcd import BusRecorder
 
 # Motors, joints and ports (VI-B / VII-E: the card's base port for @ARM 1 and
 # @ARM 2): the one set in peripherals/minimover.py.
@@ -339,6 +341,13 @@ class StepRunner:
     @property
     def tstates(self) -> int:
         return self.machine.cpu.tstates
+
+    def record_bus(self):
+        """From now on, every T-state's Z-80 bus pins (the cycle engine,
+        emu/z80/cycles.py, beside the CPU): the recorder, for ``--vcd --bus``."""
+        recorder = BusRecorder()
+        self.machine.cycle_engine = CycleEngine(self.machine.cpu, sink=recorder)
+        return recorder
 
     # -- calls --------------------------------------------------------------------------
     def step(self, delay: int | None, *joints: int, cont: int | None = None) -> StepCall:

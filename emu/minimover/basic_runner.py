@@ -72,22 +72,8 @@ def read_program(path: str) -> str:
 
 
 def parse_start(text: str | None):
-    """``--start X,Y,Z,P,R[,G]``: the arm's start pose from a fingertip point
-    (inches, degrees; G the hand opening, default 1 in), or None."""
-    if text is None:
-        return None
-    fields = [f for f in text.replace(" ", "").split(",") if f]
-    if len(fields) not in (5, 6):
-        raise UserError(f"--start {text}: expected X,Y,Z,P,R[,G] (inches, degrees)")
-    try:
-        values = [float(f) for f in fields]
-    except ValueError:
-        raise UserError(f"--start {text}: not numbers") from None
-    try:
-        return ArmPose.from_fingertip(*values[:5],
-                                      hand_opening_in=values[5] if len(values) == 6 else 1.0)
-    except ValueError as exc:
-        raise UserError(f"--start {text}: {exc}") from None
+    """``--start X,Y,Z,P,R[,G]``: the arm's start pose (:meth:`ArmPose.parse`), or None."""
+    return None if text is None else ArmPose.parse(text, "--start")
 
 
 def make_host(keys: str | None, world: str | None, tstate_budget: int | None, arms=(1,),

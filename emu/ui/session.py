@@ -40,7 +40,7 @@ from emu.common.errors import UserError
 from emu.trs80.clock import CLOCK_HZ
 from emu.ui.arm_view import arm_drawing
 from emu.debugger import Debugger, SourceMap, Stop
-from peripherals.world import build_world, load_world_file, parse_box_spec
+from peripherals.world import world_from
 from peripherals.arm import MiniMoverArm
 from emu.minimover import driver_model as dm
 from emu.minimover.armbasic import StepRunner
@@ -122,18 +122,7 @@ class Spec:
 
     def world(self):
         """A fresh World (boxes where they started), or None for the bare table."""
-
-        boxes = []
-        if self.world_file is not None:
-            boxes = list(load_world_file(self.world_file).boxes)
-        for n, text in enumerate(self.boxes, start=len(boxes) + 1):
-            boxes.append(parse_box_spec(text, "--box", n))
-        if not boxes:
-            return None
-        try:
-            return build_world(boxes)
-        except UserError as exc:
-            raise UserError(f"--box: {exc}") from None
+        return world_from(self.world_file, self.boxes)
 
     def arm(self):
         """The arm model for this session, on the session's world."""

@@ -238,8 +238,8 @@ def test_expected_tstates_is_the_measured_length(capsys):
 
 
 def test_long_run_announces_its_emulated_time(capsys, monkeypatch):
-    from emu.commands import step
-    monkeypatch.setattr(step, "LONG_RUN_TSTATES", 10_000)
+    from emu.minimover import step_report
+    monkeypatch.setattr(step_report, "LONG_RUN_TSTATES", 10_000)
     code, out, err = run_cli(capsys, "50", "21", "3")
     assert code == 0 and "of emulated time" in err and "this takes a while" in err
 

@@ -252,3 +252,28 @@ def test_a_closed_stdout_still_writes_the_files_then_reports_it(tmp_path):
     assert "broken pipe" in err and "Traceback" not in err
     events = (tmp_path / "bp.csv").read_text().splitlines()
     assert events[0].startswith("tstate,") and len(events) == 1 + 21 + 3   # header + every step
+
+
+# -- check_named_output: an output option's ending, then check_output --------
+
+@pytest.mark.parametrize("name, ok", [("e.csv", True), ("E.CSV", True), ("e.npz", True),
+                                      ("e.csv.bak", False), ("e", False), ("csv", False)])
+def test_check_named_output_suffixes(tmp_path, name, ok):
+    from emu.common.files import check_named_output
+    path = str(tmp_path / name)
+    if ok:
+        check_named_output(path, "--events", (".csv", ".npz"))
+    else:
+        with pytest.raises(UserError, match=r"--events .*: the name must end in \.csv or \.npz"):
+            check_named_output(path, "--events", (".csv", ".npz"))
+
+
+def test_check_named_output_none_stdout_and_folders(tmp_path):
+    from emu.common.files import check_named_output
+    check_named_output(None, "--vcd", (".vcd",))           # not asked for: nothing to check
+    check_named_output("-", "--vcd", (".vcd",))            # standard output has no name
+    with pytest.raises(UserError, match="does not exist"):
+        check_named_output(str(tmp_path / "no" / "x.vcd"), "--vcd", (".vcd",))
+    (tmp_path / "d.vcd").mkdir()
+    with pytest.raises(UserError, match="is a folder"):
+        check_named_output(str(tmp_path / "d.vcd"), "--vcd", (".vcd",))

@@ -37,3 +37,27 @@ def test_run_budget_and_addresses_refuse_non_ascii_digits(tmp_path, capsys):
     with pytest.raises(SystemExit):
         mm5_main(["run", str(prog), "--org", "0", "--max-tstates", "١e9"])
     assert "not a whole number of T-states" in capsys.readouterr().err
+
+
+# -- parse_finite: every command's decimal option (--budget-ms, --start) ------
+
+
+
+from emu.common.errors import UserError
+from emu.common.numbers import parse_finite
+
+
+@pytest.mark.parametrize("text, value", [("0", 0.0), ("-90", -90.0), ("2.5", 2.5),
+                                         ("1e3", 1000.0), (" 7 ", 7.0)])
+def test_parse_finite_reads_decimals(text, value):
+    assert parse_finite(text, "--x") == value
+
+
+@pytest.mark.parametrize("text, why", [("nan", "finite"), ("inf", "finite"), ("-inf", "finite"),
+                                       ("1e999", "finite"), ("", "not a number"),
+                                       ("x", "not a number"), ("1,5", "not a number")])
+def test_parse_finite_refuses_with_the_option_named(text, why):
+    with pytest.raises(UserError) as info:
+        parse_finite(text, "--budget-ms")
+    assert str(info.value).startswith("--budget-ms:") and why in str(info.value)
+    assert "\n" not in str(info.value)

@@ -308,3 +308,32 @@ def test_default_pose_is_half_an_inch_above_the_table13_point():
     assert (tip.x, tip.y, tip.z) == (pytest.approx(5.0), pytest.approx(0.0),
                                      pytest.approx(0.5))
     assert tip.pitch_deg == pytest.approx(-90.0)
+
+
+# -- ArmPose.parse: every command's --start X,Y,Z,P,R[,G] ----------------------
+
+def test_start_pose_parse_five_and_six_fields():
+    from peripherals.arm import ArmPose
+    five = ArmPose.parse("5,0,0.5,-90,0")
+    assert five == ArmPose.from_fingertip(5, 0, 0.5, -90, 0) and five.hand_opening_in == 1.0
+    six = ArmPose.parse("5, 0, 0.5, -90, 0, 1.5")
+    assert six.hand_opening_in == 1.5 and six.base_deg == five.base_deg
+
+
+@pytest.mark.parametrize("text, why", [("5,0,0.5,-90", "expected X,Y,Z,P,R[,G]"),
+                                       ("5,0,0.5,-90,0,1,2", "expected X,Y,Z,P,R[,G]"),
+                                       ("", "expected"), ("5,0,nan,-90,0", "finite"),
+                                       ("5,0,inf,-90,0", "finite"), ("5,0,x,-90,0", "not a number")])
+def test_start_pose_parse_refuses_with_the_option_named(text, why):
+    from emu.common.errors import UserError
+    from peripherals.arm import ArmPose
+    with pytest.raises(UserError) as info:
+        ArmPose.parse(text, "--start")
+    assert str(info.value).startswith("--start") and why in str(info.value)
+
+
+def test_start_pose_out_of_reach_is_a_user_error():
+    from emu.common.errors import UserError
+    from peripherals.arm import ArmPose
+    with pytest.raises(UserError, match="--start 40,0,0,-90,0"):
+        ArmPose.parse("40,0,0,-90,0")

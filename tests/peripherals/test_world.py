@@ -135,3 +135,30 @@ def test_start_pose_inside_a_box_is_refused():
     world = World([Box("A", 5, 0, 0.5, 0.5, 2.0)])
     with pytest.raises(ValueError, match="inside a box"):
         MiniMoverArm(world=world, pose=ArmPose.from_fingertip(5, 0.3, 1.0, -90, 0))
+
+
+# -- world_from: the --world FILE and --box SPEC options of every command ----
+
+def test_world_from_nothing_is_the_bare_table():
+    from peripherals.world import world_from
+    assert world_from(None, ()) is None
+
+
+def test_world_from_a_file_then_boxes_numbered_after_it(tmp_path):
+    import json
+
+    from peripherals.world import world_from
+    path = tmp_path / "w.json"
+    path.write_text(json.dumps({"boxes": [{"name": "A", "x": 6, "y": 2, "size": [1, 1, 1]}]}))
+    world = world_from(str(path), ["7,-3,1,1,1"])
+    assert [b.name for b in world.boxes][0] == "A" and len(world.boxes) == 2
+    # a spec box standing on the file's box is stacked on it
+    stacked = world_from(str(path), ["6,2,1,1,1"])
+    assert stacked.boxes[1].z == stacked.boxes[0].top
+
+
+def test_world_from_a_bad_box_names_the_option():
+    from emu.common.errors import UserError
+    from peripherals.world import world_from
+    with pytest.raises(UserError, match="--box"):
+        world_from(None, ["1,2,3"])
