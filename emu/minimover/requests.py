@@ -266,13 +266,14 @@ class StepRequest:
 
 
 @dataclass(frozen=True)
-class CloseRequest:
-    """``@CLOSE [D]`` (VII-B); ``keys``: the keyboard during it (BREAK ends it)."""
+class _DelayRequest:
+    """What @CLOSE and @SET share: "the optional delay expression <D>"
+    (VII-B, VII-C) and the keyboard during the command."""
 
     delay: int | None = None
     keys: KeyScript | None = None
 
-    name = "@CLOSE"
+    name = "@?"
 
     def __post_init__(self) -> None:
         if self.delay is not None:
@@ -286,31 +287,21 @@ class CloseRequest:
 
     @property
     def text(self) -> str:
-        return f"@CLOSE {self.effective_delay}"
+        return f"{self.name} {self.effective_delay}"
 
 
 @dataclass(frozen=True)
-class SetRequest:
+class CloseRequest(_DelayRequest):
+    """``@CLOSE [D]`` (VII-B); ``keys``: the keyboard during it (BREAK ends it)."""
+
+    name = "@CLOSE"
+
+
+@dataclass(frozen=True)
+class SetRequest(_DelayRequest):
     """``@SET [D]`` (VII-C) with the scripted keyboard it reads (0 ends it)."""
 
-    delay: int | None = None
-    keys: KeyScript | None = None
-
     name = "@SET"
-
-    def __post_init__(self) -> None:
-        if self.delay is not None:
-            object.__setattr__(self, "delay", check_delay(self.delay))
-        if self.keys is not None and not isinstance(self.keys, KeyScript):
-            object.__setattr__(self, "keys", parse_key_script(self.keys, "keys"))
-
-    @property
-    def effective_delay(self) -> int:
-        return DEFAULT_DELAY if self.delay is None else self.delay
-
-    @property
-    def text(self) -> str:
-        return f"@SET {self.effective_delay}"
 
 
 @dataclass(frozen=True)
