@@ -54,6 +54,7 @@ from typing import Iterable, Mapping
 from emu.common.errors import UserError
 from emu.machine import NO_LIMIT, NO_SP_LIMIT
 from emu.common.numbers import parse_int
+from emu.common.symbols import read_symbol_file
 from emu.z80.disasm import disassemble_one
 import signal
 import threading
@@ -118,39 +119,11 @@ class SourceMap:
 
     @classmethod
     def from_symbol_file(cls, path) -> "SourceMap":
-        """Read ``NAME EQU value`` lines (what ``mm5 asm --symbols`` writes);
-        ``;`` starts a comment, blank lines are skipped.  Anything else, or a
-        value outside 0000H-FFFFH, is a one-line UserError naming the file and
-        line."""
-        try:
-            with open(path, "rb") as handle:
-                raw = handle.read(1 << 20 + 1)
-        except OSError as exc:
-            raise UserError(f"--symbols {path}: cannot read it: {exc.strerror or exc}") from None
-        if len(raw) > 1 << 20:
-            raise UserError(f"--symbols {path}: larger than 1 MiB, not a symbol file")
-        text = raw.decode("latin-1")
-        symbols: dict[str, int] = {}
-        for number, line in enumerate(text.splitlines(), 1):
-            code = line.split(";", 1)[0].strip()
-            if not code:
-                continue
-            words = code.split()
-            if len(words) != 3 or words[1].upper() not in ("EQU", "=", "DEFL"):
-                raise UserError(f"{path}:{number}: not a symbol line (expected NAME EQU "
-                                f"value): {line.strip()[:60]!r}")
-            name, value_text = words[0].rstrip(":").upper(), words[2]
-            if not name or not (name[0].isalpha() or name[0] in "_.?@$"):
-                raise UserError(f"{path}:{number}: {words[0]!r} is not a symbol name")
-            try:
-                value = parse_int(value_text)
-            except ValueError:
-                raise UserError(f"{path}:{number}: {value_text!r} is not a number") from None
-            if not 0 <= value <= 0xFFFF:
-                raise UserError(f"{path}:{number}: {name} = {value_text} is outside "
-                                "0000H-FFFFH")
-            symbols[name] = value
-        return cls(symbols, None, str(path))
+        """The symbols of a symbol file (what ``mm5 asm --symbols`` writes, and
+        the variants :mod:`emu.common.symbols` documents: the one reader that
+        ``mm5 disasm --symbols`` uses too).  Any problem is a one-line
+        UserError naming the file and line."""
+        return cls(read_symbol_file(path).by_name(), None, str(path))
 
     def merged(self, other: "SourceMap") -> "SourceMap":
         return SourceMap({**self.symbols, **other.symbols}, {**self.lines, **other.lines},
@@ -841,3 +814,84 @@ class interrupt_on_sigint:
         if self._previous is not None:
             signal.signal(signal.SIGINT, self._previous)
             self._previous = None
+
+
+# ---------------------------------------------------------------------------
+# A whole run: to HALT, --until or the budget, stopping at breakpoints on the way
+# ---------------------------------------------------------------------------
+
+#: How far a run with a progress callback goes between two calls.  The run is
+#: cut only at instruction boundaries the plain loop stops at anyway, so a run
+#: with progress ends at the same T-state, in the same state, as one without.
+PROGRESS_CHUNK_TSTATES = 20_000_000
+
+
+@dataclass
+class RunOutcome:
+    """How :func:`run_program` ended.
+
+    ``stop``: ``'halt'``, ``'until'`` (the address was reached), ``'budget'``
+    (spent; also a HALT that ended past it: ``late_halt``) or ``'stopped'``;
+    ``state``: the CPU's at the end; ``spent``: T-states of the run;
+    ``breaks``: the :class:`Stop` of every breakpoint on the way."""
+
+    stop: str
+    state: dict
+    spent: int
+    late_halt: bool = False
+    breaks: list = field(default_factory=list)
+
+
+def run_program(machine, max_tstates: int, source: SourceMap | None = None,
+                breaks: Iterable[int] = (), until: int | None = None,
+                on_break=None, progress=None) -> RunOutcome:
+    """Run ``machine`` until HALT, ``until`` or ``max_tstates`` (whole
+    instructions: a HALT that ends past the budget is a spent budget).
+
+    Without breakpoints and ``until`` it is the machine's plain, check-free
+    loop (``progress(done_tstates)`` is called every
+    :data:`PROGRESS_CHUNK_TSTATES` when given); with them the debugger's
+    checked loop, ``on_break(stop)`` at each breakpoint, the run going on."""
+    cpu = machine.cpu
+    breaks = list(breaks)
+    start = cpu.tstates
+    limit = start + max_tstates
+    stops = []
+    if not breaks and until is None:
+        reason = _plain_run(machine, limit, progress)
+    else:
+        debugger = Debugger(machine, source)
+        for address in breaks:
+            debugger.add_breakpoint("exec", address)
+        while True:
+            left = limit - cpu.tstates
+            if left <= 0:
+                reason = "until"
+                break
+            stop = debugger.run(left) if until is None else debugger.run_to(until, left)
+            if stop.reason != "breakpoint":
+                reason = {"budget": "until", "reached": "reached"}.get(stop.reason, stop.reason)
+                break
+            stops.append(stop)
+            if on_break is not None:
+                on_break(stop)
+    state = cpu.get_state()
+    spent = state["tstates"] - start
+    late_halt = reason == "halt" and spent > max_tstates
+    if late_halt:
+        reason = "until"                    # the HALT ended past the budget
+    stop_name = {"until": "budget", "reached": "until"}.get(reason, reason)
+    return RunOutcome(stop_name, state, spent, late_halt, stops)
+
+
+def _plain_run(machine, limit: int, progress) -> str:
+    """machine.run_until(limit), in chunks with ``progress`` calls when given."""
+    if progress is None:
+        return machine.run_until(limit)
+    cpu = machine.cpu
+    start = cpu.tstates
+    while True:
+        reason = machine.run_until(min(limit, cpu.tstates + PROGRESS_CHUNK_TSTATES))
+        progress(cpu.tstates - start)
+        if reason != "until" or cpu.tstates >= limit:
+            return reason

@@ -46,7 +46,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--tstates", metavar="N",
                         help="T-state budget for the @ commands (default: 60 s "
                              "of emulated time)")
-    from emu.commands.run import add_engine_argument
+    from emu.commands._options import add_engine_argument
     add_engine_argument(parser)
     parser.add_argument("--json", action="store_true",
                         help="print the run as JSON: output, @ commands with emulated "
@@ -66,10 +66,11 @@ def _count(text: str, what: str) -> int:
 
 def _arms(text: str) -> tuple[int, ...]:
     from emu.common.errors import UserError
-    parts = [p.strip() for p in text.split(",")]
-    if not parts or any(p not in ("1", "2") for p in parts) or len(set(parts)) != len(parts):
-        raise UserError(f"--arms {text!r}: give 1, 2 or 1,2 (VII-E)")
-    return tuple(int(p) for p in parts)
+    from emu.minimover.requests import check_arm_number
+    arms = tuple(check_arm_number(p, "--arms", text=True) for p in text.split(","))
+    if len(set(arms)) != len(arms):
+        raise UserError(f"--arms {text!r}: give 1, 2 or 1,2 (VII-E), each once")
+    return arms
 
 
 def _read_text(path: str, option: str) -> str:
