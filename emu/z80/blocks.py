@@ -57,7 +57,6 @@ block engine"; in short:
 from __future__ import annotations
 
 import dataclasses
-import functools
 import re
 import textwrap
 import time
@@ -69,7 +68,7 @@ import numpy
 from emu.z80 import effects as _effects
 from emu.z80 import handlers as _handlers
 from emu.z80 import ir, isa
-from emu.z80.passes import known_pairs, sink_wz, virtual_sp
+from emu.z80.passes import dead_stores, known_pairs, q_marker, sink_wz, virtual_sp
 
 #: The passes a block's code goes through, in the order they run (each can
 #: be switched off in BlockOptions.passes):
@@ -562,127 +561,6 @@ def _loop_summary(start: int, instrs: list[Instruction], pre_total: int, options
     ]
 
 
-@functools.lru_cache(maxsize=None)
-def _word(name: str) -> re.Pattern:
-    """The name as a word of source (not an attribute, not part of a longer name)."""
-    return re.compile(rf"(?<![\w.]){name}(?!\w)")
-
-
-# Cells whose dead stores a block drops (_drop_dead_stores).
-_DEAD_STORE_NAMES = ("q_at", "wz", "f")
-_ASSIGNMENT = re.compile(r"^(?P<targets>(?:[A-Za-z_]\w* = )+)(?P<value>.+)$")
-_CALL = re.compile(r"[A-Za-z_]\w*\s*\(")
-_MENTIONS = {name: _word(name) for name in _DEAD_STORE_NAMES}
-
-
-def _drop_dead_stores(out: list, ranges: list[tuple[int, int]], ind: str) -> None:
-    """Remove stores to Q's marker, WZ and F that a later instruction of the
-    block overwrites before anything reads them or the block can exit.
-
-    ``ranges``: each instruction's lines in ``out`` (its side exits and its
-    ``stop`` exit included), in order, the final instruction's not among
-    them (so a store is never dropped when only the block's end follows);
-    a range with a third item True is a fork, whose nested arms are other
-    paths: nothing in it is dropped, and only its lines before the first
-    nested one can make an earlier store dead.
-    A store is dead when, after it, its own instruction neither mentions the
-    name nor exits, and a following instruction assigns the name at its top
-    level from a value that does not mention it before any line of the
-    instructions in between mentions it or exits.  The value of a dropped
-    store calls nothing (it is kept otherwise)."""
-    top = len(ind)
-
-    def assigns(line: str, name: str):
-        if line is None or len(line) - len(line.lstrip()) != top:
-            return None
-        m = _ASSIGNMENT.match(line[top:])
-        if m is None:
-            return None
-        targets = m["targets"].split(" = ")[:-1]
-        return (targets, m["value"]) if name in targets else None
-
-    def blocks_it(line: str, name: str) -> bool:        # a read of the name, or an exit
-        return line is not None and (_MENTIONS[name].search(line) is not None or "return" in line)
-
-    barriers = {k for k, span in enumerate(ranges) if len(span) > 2 and span[2]}
-    ranges = [span[:2] for span in ranges]
-    for name in _DEAD_STORE_NAMES:
-        for k, (begin, end) in enumerate(ranges):
-            if k in barriers:
-                continue
-            last = None
-            for i in range(begin, end):
-                if assigns(out[i], name) is not None:
-                    last = i
-            if last is None or any(blocks_it(out[i], name) for i in range(last + 1, end)):
-                continue
-            dead = False
-            for j, (begin_j, end_j) in enumerate(ranges[k + 1:], k + 1):
-                verdict = None
-                for i in range(begin_j, end_j):
-                    if j in barriers and out[i] is not None and len(out[i]) - len(out[i].lstrip()) > top:
-                        verdict = False         # a fork's nested arms: stop here
-                        break
-                    found = assigns(out[i], name)
-                    if found is not None and not _MENTIONS[name].search(found[1]):
-                        verdict = True
-                        break
-                    if blocks_it(out[i], name):
-                        verdict = False
-                        break
-                if verdict is not None:
-                    dead = verdict
-                    break
-            if not dead:
-                continue
-            targets, value = assigns(out[last], name)
-            targets = [x for x in targets if x != name]
-            if targets:
-                out[last] = ind + " = ".join(targets) + " = " + value
-            elif not _CALL.search(value):
-                out[last] = None
-
-
-_Q_STORE = re.compile(r"q_at = (?:\(r \+ \d+\)|r)")
-_Q_MENTION = _MENTIONS["q_at"]
-_EXITS = re.compile(r"(?<![\w.])(?:return|continue)\b")
-
-
-def _drop_unseen_q(out: list, ranges: list[tuple], ind: str) -> None:
-    """Remove the Q marker's store of each instruction whose successor on
-    the path neither reads Q nor leaves the block first.
-
-    Q is F only directly after an instruction that wrote the flags
-    (``q_at == r - 1``: SCF and CCF read it, a lone DD/FD prefix passes it
-    on), so a store is seen only by the next instruction or by whoever
-    runs after an exit that comes before the next instruction.  Once the
-    next instruction has run, r has passed it and an older q_at can never
-    equal r - 1 again (r only grows), so the stale value left in the cell
-    reads as Q = 0, as it should.  ``ranges`` as for _drop_dead_stores: the
-    last of them is followed by the path's last instruction, so everything
-    after it is checked; a fork's range is left alone."""
-    top = len(ind)
-    for k, span in enumerate(ranges):
-        begin, end = span[0], span[1]
-        if len(span) > 2 and span[2]:
-            continue
-        store = None
-        for i in range(begin, end):
-            line = out[i]
-            if line is not None and len(line) - len(line.lstrip()) == top and _Q_STORE.fullmatch(line[top:]):
-                store = i
-        if store is None:
-            continue
-        after = out[store + 1:end]
-        following = out[ranges[k + 1][0]:ranges[k + 1][1]] if k + 1 < len(ranges) else out[end:]
-        if any(line is not None and (_EXITS.search(line) or _Q_MENTION.search(line)) for line in after):
-            continue
-        if any(line is not None and _Q_MENTION.search(line) and not _Q_STORE.fullmatch(line.strip())
-               for line in following):
-            continue
-        out[store] = None
-
-
 def _callouts_only_before_exits(out: list, begin: int, ind: str) -> bool:
     """True if every call out of the CPU in the instruction's lines is on a
     nested path that leaves the block (a taken CALL cc pushes, then exits):
@@ -963,8 +841,9 @@ def _back_edge(indent: str, start: int, tstates: int, count: int, prefixes: int,
 def _emit_path(out: list, steps: list[Step], ind: str, offset: int, k0: int, prefixes: int,
                start: int, loop: bool, pre_max: int, options: BlockOptions) -> None:
     """One path of the tree from T-state ``offset`` and instruction ``k0``
-    of the pass, with ``prefixes`` prefix M1s not yet added to r_extra."""
-    ranges = []         # each non-final instruction's lines in out (_drop_dead_stores)
+    of the pass, with ``prefixes`` prefix M1s not yet added to r_extra.
+    Each instruction opens with its Mark (ir.Mark: PLAIN, FORK, or LAST for
+    the path's last), which the passes along a path go by."""
     n = len(steps)
     for j, step in enumerate(steps):
         ins = step.ins
@@ -973,7 +852,9 @@ def _emit_path(out: list, steps: list[Step], ind: str, offset: int, k0: int, pre
         if _is_final(step, last):
             _emit_final(out, ins, ind, offset, k + 1, prefixes, start, loop, pre_max)
             break
-        out.append(f"{ind}# {ins.addr:04X}")
+        forked = step.taken is not None or step.ret_to is not None
+        kind = ir.Mark.LAST if last else ir.Mark.FORK if forked else ir.Mark.PLAIN
+        out.append(f"{ind}__mark__({ins.addr}, {kind})")
         begin = len(out)
         frags = list(ins.frags)
         if ins.kind in ("jump", "branch"):
@@ -983,7 +864,6 @@ def _emit_path(out: list, steps: list[Step], ind: str, offset: int, k0: int, pre
             out.append(f"{ind}r_extra += {prefixes}")
             prefixes = 0
         prefixes += counted or 0
-        forked = step.taken is not None or step.ret_to is not None
         if forked:
             # where the untaken path needs a stop test: as if the taken path were a side exit
             scratch: list[str] = []
@@ -1013,19 +893,6 @@ def _emit_path(out: list, steps: list[Step], ind: str, offset: int, k0: int, pre
             inner = _slow_write_tail(out, begin, ind, ins.text)
             out.append(f"{inner}if stop < 0:")
             out += _exit(inner + "    ", ins.next, offset, k + 1, prefixes)
-        if not last:
-            ranges.append((begin, len(out), forked))
-    if options.on("q_marker"):
-        _drop_unseen_q(out, ranges, ind)
-    if options.on("dead_stores"):
-        # again while it drops more: a store is dead only once the next
-        # writer's own read of the name has gone (XOR sets F, RRCA's F
-        # store reads it, POP AF overwrites both)
-        while True:
-            before = out.count(None)
-            _drop_dead_stores(out, ranges, ind)
-            if out.count(None) == before:
-                break
 
 
 def _emit_final(out: list, last: Instruction, ind: str, pre_total: int, n: int, prefixes: int,
@@ -1034,7 +901,7 @@ def _emit_final(out: list, last: Instruction, ind: str, pre_total: int, n: int, 
     count written back first, then its own exits; a taken branch back to
     ``start`` loops while the next pass fits before stop (``pre_max``: the
     latest start of any path's last instruction)."""
-    out.append(f"{ind}# {last.addr:04X}")
+    out.append(f"{ind}__mark__({last.addr}, {ir.Mark.LAST})")
     out.append(f"{ind}r += {n}")
     if prefixes:
         out.append(f"{ind}r_extra += {prefixes}")
@@ -1106,7 +973,8 @@ def _emit_final(out: list, last: Instruction, ind: str, pre_total: int, n: int, 
 #   sink_wz      WZ stored only where it can be seen.
 # The block is compiled from the IR's ast (block_source writes it out as text).
 
-_IR_PASSES = (("virtual_sp", virtual_sp.run), ("known_pairs", known_pairs.run), ("sink_wz", sink_wz.run))
+_IR_PASSES = (("q_marker", q_marker.run), ("dead_stores", dead_stores.run), ("virtual_sp", virtual_sp.run),
+              ("known_pairs", known_pairs.run), ("sink_wz", sink_wz.run))
 
 
 def _post_passes(source: str, options: BlockOptions) -> list:

@@ -9,7 +9,10 @@ parsed once with :mod:`ast` into a list of statements:
   ``io_write(port, a, t_base + t + 10)``);
 * :class:`Exit` ``return`` / ``continue`` (``kind``), the end of a path;
 * :class:`If` ``test``, ``body``, ``orelse`` (an ``elif`` is an If alone in
-  orelse), :class:`Loop` ``while True:`` and its body.
+  orelse), :class:`Loop` ``while True:`` and its body;
+* :class:`Mark` where an instruction of a path begins (it compiles to
+  nothing): the passes that look from one instruction to the next
+  (``segments``) find the path's instructions by them.
 
 Each statement answers what the passes ask (worked out from its ast, once):
 the names it loads and stores anywhere in it (``loads``, ``stores``),
@@ -188,6 +191,37 @@ class Exit(Stmt):
         return f"Exit({unparse([self])!r})"
 
 
+class Mark(Stmt):
+    """Where an instruction of a path begins (``addr``), and what it is to
+    the passes that look along a path: ``kind`` PLAIN (it goes on to the
+    next instruction on this level), FORK (a branch whose taken path is
+    nested under it) or LAST (the path's last instruction, or one that sets
+    PC itself).  Written as ``__mark__(addr, kind)`` by the block's writer;
+    it compiles to nothing."""
+
+    __slots__ = ("addr", "kind")
+    PLAIN, FORK, LAST = 0, 1, 2
+
+    def __init__(self, addr: int, kind: int) -> None:
+        self.addr, self.kind = addr, kind
+
+    def __repr__(self) -> str:
+        return f"Mark({self.addr:04X}, {self.kind})"
+
+
+def segments(body: list[Stmt]):
+    """The instructions of the path on this level: (Mark, its statements)
+    for each Mark in ``body``, in order (statements before the first Mark
+    belong to no instruction of this path)."""
+    out = []
+    for statement in body:
+        if isinstance(statement, Mark):
+            out.append((statement, []))
+        elif out:
+            out[-1][1].append(statement)
+    return out
+
+
 class If(Stmt):
     __slots__ = ("test", "body", "orelse")
 
@@ -245,7 +279,12 @@ def from_ast(nodes: list[ast.stmt]) -> list[Stmt]:
         elif isinstance(node, ast.AugAssign) and isinstance(node.target, ast.Name):
             out.append(AugAssign(node.target.id, node.op, node.value))
         elif isinstance(node, ast.Expr):
-            out.append(Do(node.value))
+            value = node.value
+            if (isinstance(value, ast.Call) and isinstance(value.func, ast.Name)
+                    and value.func.id == "__mark__"):
+                out.append(Mark(*(arg.value for arg in value.args)))
+            else:
+                out.append(Do(value))
         elif isinstance(node, ast.Return):
             out.append(Exit("return", node.value))
         elif isinstance(node, ast.Continue):
@@ -263,6 +302,8 @@ def from_ast(nodes: list[ast.stmt]) -> list[Stmt]:
 def to_ast(statements: list[Stmt]) -> list[ast.stmt]:
     out: list[ast.stmt] = []
     for s in statements:
+        if isinstance(s, Mark):
+            continue
         if isinstance(s, Assign):
             out.append(ast.Assign([_target_node(t) for t in s.targets], s.value, **LOCATION))
         elif isinstance(s, AugAssign):

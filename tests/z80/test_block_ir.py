@@ -9,7 +9,7 @@ import textwrap
 import pytest
 
 from emu.z80 import ir
-from emu.z80.passes import known_pairs, sink_wz, virtual_sp
+from emu.z80.passes import dead_stores, known_pairs, q_marker, sink_wz, virtual_sp
 
 
 def _ir(source: str) -> list[ir.Stmt]:
@@ -242,3 +242,129 @@ def test_sink_wz_stops_before_a_read_or_a_change_to_its_value():
     return
     """)
     _same(sink_wz.run(_ir("wz = 3\nx = wz\nreturn")), "wz = 3\nx = wz\nreturn")
+
+
+# -- q_marker and dead_stores: along a path, by its instructions' Marks --------------
+# __mark__(addr, kind): an instruction begins (kind 0 plain, 1 fork, 2 the path's last)
+
+def test_q_marker_drops_a_store_the_next_instruction_does_not_read():
+    before = _ir("""
+    __mark__(1, 0)
+    f = 0
+    q_at = r
+    __mark__(2, 0)
+    a = 5
+    __mark__(3, 2)
+    q = f if q_at == r + 1 else 0
+    return
+    """)
+    _same(q_marker.run(before), """
+    f = 0
+    a = 5
+    q = f if q_at == r + 1 else 0
+    return
+    """)
+
+
+def test_q_marker_keeps_what_the_next_instruction_reads_or_an_exit_sees():
+    reads = """
+    __mark__(1, 0)
+    f = 0
+    q_at = r
+    __mark__(2, 0)
+    q = f if q_at == r else 0
+    __mark__(3, 2)
+    return
+    """
+    _same(q_marker.run(_ir(reads)), reads.replace("    __mark__(1, 0)\n", "")
+          .replace("    __mark__(2, 0)\n", "").replace("    __mark__(3, 2)\n", ""))
+    exits = _ir("""
+    __mark__(1, 0)
+    q_at = r
+    if stop < 0:
+        return
+    __mark__(2, 2)
+    return
+    """)
+    _same(q_marker.run(exits), "q_at = r\nif stop < 0:\n    return\nreturn")
+
+
+def test_dead_stores_drop_what_the_next_writer_overwrites():
+    before = _ir("""
+    __mark__(1, 0)
+    f = 1
+    wz = ea = 7
+    __mark__(2, 0)
+    a = 0
+    __mark__(3, 0)
+    f = 2
+    wz = 9
+    __mark__(4, 2)
+    return
+    """)
+    _same(dead_stores.run(before), """
+    ea = 7
+    a = 0
+    f = 2
+    wz = 9
+    return
+    """)
+
+
+def test_dead_stores_keep_a_store_read_or_seen_by_an_exit_first():
+    before = _ir("""
+    __mark__(1, 0)
+    f = 1
+    __mark__(2, 0)
+    a = f & 1
+    if stop < 0:
+        return
+    __mark__(3, 0)
+    f = 2
+    __mark__(4, 2)
+    return
+    """)
+    _same(dead_stores.run(before), """
+    f = 1
+    a = f & 1
+    if stop < 0:
+        return
+    f = 2
+    return
+    """)
+
+
+def test_dead_stores_run_to_a_fixed_point():
+    # XOR A sets F; RRCA's F store reads F; POP AF overwrites both
+    before = _ir("""
+    __mark__(1, 0)
+    f = 68
+    __mark__(2, 0)
+    f = f & 196 | 1
+    __mark__(3, 0)
+    f = memory[sp]
+    __mark__(4, 2)
+    return
+    """)
+    _same(dead_stores.run(before), "f = memory[sp]\nreturn")
+
+
+def test_dead_stores_do_not_look_into_a_forks_arm():
+    before = _ir("""
+    __mark__(1, 0)
+    wz = 5
+    __mark__(2, 1)
+    if f & 64:
+        __mark__(10, 2)
+        wz = 6
+        return
+    __mark__(3, 2)
+    return
+    """)
+    _same(dead_stores.run(before), """
+    wz = 5
+    if f & 64:
+        wz = 6
+        return
+    return
+    """)
