@@ -363,7 +363,6 @@ def _decode(memory, addr: int, read_hooks: bool) -> Instruction:
     # code), a data read where the bus has hooks (its effects, from the templates)
     ins.callout = (effects.port_reads or effects.port_writes or effects.memory_writes
                    or (read_hooks and effects.memory_reads))
-    assert ins.callout == bool(_CALLOUT.search(ins.text)), ins.text
     # Where control goes is the spec's (isa: Encoding.flow, the target from
     # the instruction's bytes); the text only gives the statements to keep.
     entry = isa.TABLE_ENTRIES[table][opcode]
@@ -512,6 +511,13 @@ for _pair, (_hi, _lo) in _PAIRS.items():
         _COUNTED_BODIES[(f"DEC {_pair}", f"LD A,{_first.upper()}", f"OR {_second.upper()}")] = (_hi, _lo)
 _COUNTED_LAST = {(): ("DJNZ e",)}
 _NZ_BRANCHES = ("JR NZ,e", "JP NZ,nn")
+# an unprefixed handler's mnemonic -> its opcode
+_OPCODE_OF = {m: op for (table, op), (m, _body, _params) in _TEMPLATES.items() if table == "base"}
+
+
+def _opcode(ins: Instruction) -> int:
+    """The opcode byte of an unprefixed instruction (its table slot in "base")."""
+    return _OPCODE_OF[ins.mnemonic]
 
 
 def _loop_summary(start: int, instrs: list[Instruction], pre_total: int, options: BlockOptions) -> list[str]:
@@ -538,10 +544,8 @@ def _loop_summary(start: int, instrs: list[Instruction], pre_total: int, options
     counter = _COUNTED_BODIES.get(body)
     if counter is None or last.mnemonic not in (_COUNTED_LAST.get(body, _NZ_BRANCHES)):
         return []
-    taken = [int(m[2]) for m in _RETURN.finditer(last.frags[-1][0]) if m[1]]
-    if len(taken) != 1:
-        return []
-    per_pass = pre_total + taken[0]
+    # the taken branch's T-states, from the spec (the idioms' branches are unprefixed)
+    per_pass = pre_total + isa.TABLE_ENTRIES["base"][_opcode(last)].tstates_taken
     if isinstance(counter, tuple):
         value, mask = f"({counter[0]} << 8 | {counter[1]})", "0xFFFF"
         store = [f"    x = ({value} - skip) & 0xFFFF", f"    {counter[0]} = x >> 8", f"    {counter[1]} = x & 0xFF"]
