@@ -19,7 +19,6 @@ reason), and records T-states per second (benchmarks/conftest.py).
 from __future__ import annotations
 
 import pytest
-
 from bench_cpu import (DELAY_LOOP, DELAY_LOOP_ORG, DELAY_LOOP_TSTATES, DRIVER_CONT, DRIVER_DEL,
                        DRIVER_ORG, DRIVER_PORT, DRIVER_RETURN)
 

@@ -24,7 +24,8 @@ import pytest
 from emu.minimover.armbasic import StepRunner
 from emu.trs80.clock import CLOCK_HZ
 from emu.z80.cpu import ENGINES
-from peripherals.arm import ELBOW_TO_HAND_COUPLING as ELBOW_TO_HAND, TABLE13_START_POSE, MiniMoverArm
+from peripherals.arm import ELBOW_TO_HAND_COUPLING as ELBOW_TO_HAND
+from peripherals.arm import TABLE13_START_POSE, MiniMoverArm
 from peripherals.world import World
 
 TO_ONE_END = (-1400, 900, -300, 300, -300, 0)

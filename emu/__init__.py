@@ -65,7 +65,7 @@ def __getattr__(name):
         module_name, attribute = _EXPORTS[name]
     except KeyError:
         raise AttributeError(f"module 'emu' has no attribute {name!r}") from None
-    import importlib   # start-up: `import emu` stays cheap; a name is imported on first use
+    import importlib  # start-up: `import emu` stays cheap; a name is imported on first use
 
     value = getattr(importlib.import_module(module_name), attribute)
     globals()[name] = value

@@ -14,11 +14,10 @@ import pkgutil
 import signal
 import sys
 
+import emu.commands as _commands
 from emu import __version__
 from emu.common import files
 from emu.common.errors import INTERRUPTED, UserError
-
-import emu.commands as _commands
 
 
 def _command_modules():

@@ -32,18 +32,18 @@ rewrites it in memory so that only the chosen tests run.
 
 from __future__ import annotations
 
+import io
+import multiprocessing
 import sys
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Iterable, Sequence, TextIO
 
 from emu.common.errors import BudgetExceeded, UserError
-from emu.z80.cpu import Z80
-import io
-from functools import partial
-import multiprocessing
-from concurrent.futures import ProcessPoolExecutor
 from emu.machine import BareMachine
+from emu.z80.cpu import Z80
 
 TPA_START = 0x0100          # CP/M programs load and start here
 BDOS_CALL = 0x0005          # programs CALL 5 for BDOS services

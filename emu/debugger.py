@@ -48,16 +48,16 @@ symbol file (:meth:`SourceMap.from_symbol_file`).
 from __future__ import annotations
 
 import bisect
+import signal
+import threading
 from dataclasses import dataclass, field
 from typing import Iterable, Mapping
 
 from emu.common.errors import UserError
-from emu.machine import NO_LIMIT, NO_SP_LIMIT
 from emu.common.numbers import parse_int
 from emu.common.symbols import read_symbol_file
+from emu.machine import NO_LIMIT, NO_SP_LIMIT
 from emu.z80.disasm import disassemble_one
-import signal
-import threading
 
 BREAKPOINT_KINDS = ("exec", "read", "write", "in", "out", "tstate", "count")
 #: Why a run stopped.

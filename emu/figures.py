@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
+
 from emu.minimover import driver_model as dm
 from emu.minimover import step_analysis as sa
 from emu.minimover.armbasic import StepRunner

@@ -48,8 +48,8 @@ from __future__ import annotations
 from typing import Iterable, NamedTuple
 
 from emu.common.errors import BudgetExceeded, UserError
-from emu.z80 import isa
 from emu.scheduler import EventScheduler
+from emu.z80 import isa
 from emu.z80.bus import MEMORY_SIZE, FlatBus
 from emu.z80.cpu import Z80
 

@@ -16,8 +16,8 @@ from emu.common.errors import UserError
 from emu.trs80.clock import CLOCK_HZ
 from emu.trs80.video import framed
 from emu.z80.cycles import CycleEngine, format_states
-from emu.z80.vcd import BusRecorder, write_bus_vcd
 from emu.z80.disasm import disassemble_one
+from emu.z80.vcd import BusRecorder, write_bus_vcd
 
 REGISTER_PAIRS = (("AF", "a", "f"), ("BC", "b", "c"), ("DE", "d", "e"), ("HL", "h", "l"))
 WORD_REGISTERS = (("IX", "ix"), ("IY", "iy"), ("SP", "sp"), ("PC", "pc"), ("WZ", "wz"))

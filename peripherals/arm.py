@@ -106,25 +106,24 @@ import numpy as np
 
 from emu.common.errors import UserError
 from emu.common.numbers import parse_finite
-
+# The Model I's clock (emu/trs80/clock.py): 10.6445 MHz crystal / 6, also kept
+# as an exact rational so the Table 3 slip thresholds are exact.
+from emu.trs80.clock import CLOCK_HZ, CRYSTAL_HZ  # noqa: E402
 from peripherals import kinematics as kin
 from peripherals import run_record
 from peripherals.minimover import MOTOR_IDENTIFIERS
 from peripherals.run_record import EVENT_DTYPE, LATCH_DTYPE
-from peripherals.stepper import (HALF_STEPS_PER_STATE_CYCLE, INDETERMINATE_DISTANCE,
-                                 PHASE_SEQUENCE, STATE_INDEX, WINDINGS_FREE,  # noqa: F401 (re-exported)
+from peripherals.stepper import (HALF_STEPS_PER_STATE_CYCLE,  # noqa: F401 (re-exported)
+                                 INDETERMINATE_DISTANCE, PHASE_SEQUENCE, STATE_INDEX, WINDINGS_FREE,
                                  is_gated_mask, state_distance)
 from peripherals.world import angle_trig, hand_geometry_from_trig, wrist_trig
 
-# The Model I's clock (emu/trs80/clock.py): 10.6445 MHz crystal / 6, also kept
-# as an exact rational so the Table 3 slip thresholds are exact.
-from emu.trs80.clock import CLOCK_HZ, CRYSTAL_HZ  # noqa: E402
 CLOCK_HZ_EXACT = Fraction(CRYSTAL_HZ, 6)
 
 # Motor numbers and Table 3's maximum no-slip rates (half-steps per second):
 # the one set in peripherals/minimover.py.
-from peripherals.minimover import (BASE, ELBOW, HAND, MOTOR_COUNT,  # noqa: E402,F401
-                                   NO_SLIP_RATES, SHOULDER, WRIST_LEFT, WRIST_RIGHT)
+from peripherals.minimover import (BASE, ELBOW, HAND, MOTOR_COUNT, NO_SLIP_RATES,  # noqa: E402,F401
+                                   SHOULDER, WRIST_LEFT, WRIST_RIGHT)
 from peripherals.world import World
 
 # See the module docstring: hand-motor steps of grip cable per elbow step.

@@ -70,7 +70,6 @@ from typing import Protocol
 
 from emu.common.errors import UserError
 from emu.common.numbers import parse_int
-
 # Motor names, ports, jumpers and Table 16: the one set in peripherals/minimover.py.
 from peripherals.minimover import (ARM_JUMPERS, AUX_INPUT_OFFSET,  # noqa: F401 (re-exported)
                                    AUX_OUTPUT_OFFSET, JUMPER_BASES, MOTOR_COUNT, MOTOR_NAMES,

@@ -21,11 +21,10 @@ from typing import Iterable, Sequence
 import numpy as np
 
 from emu.common.files import atomic_write
-
-from peripherals.minimover import MOTOR_IDENTIFIERS
 from emu.common.vcd import Signal
-from emu.common.vcd import write_vcd as write
 from emu.common.vcd import read_vcd as read
+from emu.common.vcd import write_vcd as write
+from peripherals.minimover import MOTOR_IDENTIFIERS
 
 #: The motors as identifiers (CSV columns, VCD wires): peripherals/minimover.py.
 

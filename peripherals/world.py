@@ -36,11 +36,11 @@ from __future__ import annotations
 
 import json
 import math
+import tomllib
 from dataclasses import dataclass, field
 from typing import NamedTuple, Sequence
 
 from emu.common.errors import UserError
-import tomllib
 
 _EPS = 1e-9
 #: How close (in) a box must sit on what is below it to count as resting.

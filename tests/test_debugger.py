@@ -14,11 +14,11 @@ import threading
 
 import pytest
 
+from emu.common.errors import UserError
+from emu.debugger import Debugger, SourceMap
+from emu.machine import BareMachine
 from emu.minimover import armbasic
 from emu.minimover import driver_model as dm
-from emu.debugger import Debugger, SourceMap
-from emu.common.errors import UserError
-from emu.machine import BareMachine
 from tools.assemble import assemble_source
 
 PROGRAM = """

@@ -50,13 +50,12 @@ from emu.common.files import check_outputs, input_path, output_path, write_bytes
 from emu.common.numbers import address_arg, parse_int  # noqa: E402
 from emu.z80 import isa  # noqa: E402
 from tools import expressions, macros, objformats  # noqa: E402
-from tools.macros import MacroError  # noqa: E402
-from tools.expressions import (  # noqa: E402
-    ABSOLUTE, CODE, DATA, SEGMENT_MARK, SEGMENT_NAME, UNKNOWN, Evaluator, ExprError,
-    IDENT_CHARS, IDENT_START, Value, parse_number, string_end,
-)
-from tools.expressions import is_af_quote as _is_af_quote  # noqa: E402
 from tools.compare import compare_images
+from tools.expressions import (ABSOLUTE, CODE, DATA, IDENT_CHARS, IDENT_START,  # noqa: E402
+                               SEGMENT_MARK, SEGMENT_NAME, UNKNOWN, Evaluator, ExprError, Value)
+from tools.expressions import is_af_quote as _is_af_quote  # noqa: E402
+from tools.expressions import parse_number, string_end
+from tools.macros import MacroError  # noqa: E402
 
 ADDRESS_SPACE = 0x10000
 MAX_LISTING_BYTES_PER_ROW = 4

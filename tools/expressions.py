@@ -29,9 +29,9 @@ NUL arg`` in a macro).  Digits are ASCII only (emu/common/numbers.py).
 
 from __future__ import annotations
 
-from emu.common.numbers import parse_int
-
 from dataclasses import dataclass
+
+from emu.common.numbers import parse_int
 
 ABSOLUTE, CODE, DATA = 0, 1, 2
 SEGMENT_MARK = {ABSOLUTE: " ", CODE: "'", DATA: '"'}

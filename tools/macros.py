@@ -22,8 +22,9 @@ from __future__ import annotations
 
 import re
 
-from tools.expressions import IDENT_CHARS, IDENT_START, string_end, strip_comment
+from tools.expressions import IDENT_CHARS, IDENT_START
 from tools.expressions import is_af_quote as _is_af_quote
+from tools.expressions import string_end, strip_comment
 
 WORD = re.compile(r"[A-Za-z_?@.][A-Za-z0-9_?@.]*")
 

@@ -9,6 +9,7 @@ runs to load, in address order.
 from __future__ import annotations
 
 from dataclasses import dataclass
+
 from emu.common.errors import UserError
 from emu.trs80.cmdfile import parse_cmd
 

@@ -21,10 +21,8 @@ from typing import TYPE_CHECKING, Callable
 
 from emu.basic.errors import BasicError
 from emu.basic.tokens import END, KW, NAME, NUM, OP, RAW, STR, Token, tokenize
-from emu.basic.values import (
-    INT_MAX, INT_MIN, STRING_MAX, Dbl, dbl, f32, format_number, to_int16,
-)
-from emu.basic.values import parse_number
+from emu.basic.values import (INT_MAX, INT_MIN, STRING_MAX, Dbl, dbl, f32, format_number,
+                              parse_number, to_int16)
 
 if TYPE_CHECKING:  # pragma: no cover
     from emu.basic.interpreter import Interpreter

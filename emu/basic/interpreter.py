@@ -26,16 +26,11 @@ import random
 from dataclasses import dataclass, field
 from typing import Iterable
 
-from emu.basic.compiler import NEXT_LINE, Compiler
+from emu.basic.compiler import NEXT_LINE, Compiler, _raiser, op_add
 from emu.basic.errors import BasicError, Stop
-from emu.basic.tokens import split_line_number
-from emu.basic.values import (
-    Dbl, coerce, f32, format_number, parse_number, to_int16,
-)
+from emu.basic.tokens import RAW, split_line_number, tokenize
+from emu.basic.values import Dbl, coerce, f32, format_number, parse_number, to_int16
 from emu.common.errors import BudgetExceeded, UserError
-from emu.basic.compiler import _raiser
-from emu.basic.compiler import op_add
-from emu.basic.tokens import RAW, tokenize
 
 SCREEN_COLUMNS = 64
 PRINT_ZONE = 16

@@ -4,14 +4,16 @@ options (the ``mm5 step`` conventions: --arm, --json, --events, --vcd,
 
 from __future__ import annotations
 
-# start-up: this module imports the library inside its functions, so that
-# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
-
 import json
 import sys
 
 from emu.common.errors import UserError
 from emu.common.files import input_path, output_path
+
+# start-up: this module imports the library inside its functions, so that
+# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
+
+
 
 EVENT_SUFFIXES = (".csv", ".npz")
 

@@ -4,14 +4,16 @@ the real machine is not emulated; each @ command's emulated time is reported."""
 
 from __future__ import annotations
 
-# start-up: this module imports the library inside its functions, so that
-# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
-
 import argparse
 import json
 import sys
 
 from emu.common.numbers import parse_int
+
+# start-up: this module imports the library inside its functions, so that
+# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
+
+
 
 NAME = "basic"
 HELP = """Run a Level II BASIC program with ARMBASIC's @STEP, @CLOSE, @SET, @RESET, @READ, @ARM:
@@ -87,8 +89,8 @@ def _read_text(path: str, option: str) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from emu.minimover.basic_runner import DEFAULT_BUDGET_TSTATES, make_host, repl, run_file
     from emu.common.errors import UserError
+    from emu.minimover.basic_runner import DEFAULT_BUDGET_TSTATES, make_host, repl, run_file
 
     if args.keys_file is not None:
         if args.keys is not None:

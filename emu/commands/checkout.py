@@ -6,11 +6,12 @@ run and why): parse the arm and the card, run, print each step.
 
 from __future__ import annotations
 
+import argparse
+import sys
+
 # start-up: this module imports the library inside its functions, so that
 # `mm5 --help` and an argument error import no emulator (docs/architecture.md).
 
-import argparse
-import sys
 
 NAME = "checkout"
 HELP = """The interface check-out of Section II-C on the emulated Model I with the card:

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
-# start-up: this module imports the library inside its functions, so that
-# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
-
 import argparse
 import sys
 
 from emu.commands._options import add_engine_argument
+
+# start-up: this module imports the library inside its functions, so that
+# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
+
+
 
 NAME = "conformance"
 HELP = """Run conformance suites on the Z-80 core, e.g. SingleStepTests files or folders:

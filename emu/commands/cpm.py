@@ -8,14 +8,16 @@ terminal's encoding has no such character (PYTHONIOENCODING=ascii) as a
 
 from __future__ import annotations
 
-# start-up: this module imports the library inside its functions, so that
-# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
-
 import argparse
 import sys
 
 from emu.commands._options import add_engine_argument, add_max_tstates_argument, add_quiet_argument
 from emu.common.files import input_path
+
+# start-up: this module imports the library inside its functions, so that
+# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
+
+
 
 NAME = "cpm"
 HELP = """Run a CP/M .COM program at 0100h (BDOS 2 and 9 print), stream its output, end with the T-states:

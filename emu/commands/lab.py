@@ -7,12 +7,14 @@ unless ``--no-browser``, and serve until Ctrl-C.
 
 from __future__ import annotations
 
-# start-up: this module imports the library inside its functions, so that
-# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
-
 import sys
 
 from emu.commands._options import add_entry_argument, add_org_argument
+
+# start-up: this module imports the library inside its functions, so that
+# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
+
+
 
 NAME = "lab"
 HELP = """The lab in your browser: listing, registers, latch lamps, the arm side-on and from above, Figure 29's timeline, the 64x16 screen:
@@ -58,9 +60,9 @@ def build_session(args):
 
 
 def run(args) -> int:
-    from emu.common.errors import UserError
     import os
 
+    from emu.common.errors import UserError
     from emu.ui.server import make_server, page_url
 
     if not 0 <= args.port <= 65535:

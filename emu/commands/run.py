@@ -8,16 +8,18 @@ run_report, report_lines) -- and the printing.
 
 from __future__ import annotations
 
-# start-up: this module imports the library inside its functions, so that
-# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
-
 import argparse
 import json
 import sys
 
-from emu.commands._options import add_run_arguments, debug_targets, load_program, machine_options
 # mm5 step still takes --engine from here (emu/commands/step.py is the requests branch's)
 from emu.commands._options import add_engine_argument  # noqa: F401
+from emu.commands._options import add_run_arguments, debug_targets, load_program, machine_options
+
+# start-up: this module imports the library inside its functions, so that
+# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
+
+
 
 NAME = "run"
 HELP = """Run a raw binary (or a TRS-80 /CMD file) until HALT; print the final registers and T-states:
@@ -40,8 +42,8 @@ def run(args) -> int:
     from emu.common.errors import BudgetExceeded, UserError
     from emu.common.progress import Progress
     from emu.debugger import interrupt_on_sigint, run_program
-    from emu.tracing import break_lines, budget_message, bus_recorder, record_bus, where_text, \
-        write_bus
+    from emu.tracing import (break_lines, budget_message, bus_recorder, record_bus, where_text,
+                             write_bus)
     from peripherals.machines import build_machine, report_lines, run_report
 
     image = load_program(args)

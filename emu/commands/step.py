@@ -25,15 +25,17 @@ which the first STEP began (17: the stub's CALL takes 17 T from power-on).
 
 from __future__ import annotations
 
-# start-up: this module imports the library inside its functions, so that
-# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
-
 import argparse
 import json
 import sys
 
 from emu.common.files import output_path
 from emu.common.numbers import tstates_arg
+
+# start-up: this module imports the library inside its functions, so that
+# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
+
+
 
 NAME = "step"
 HELP = """ARMBASIC's @STEP D,J1,...,J6 (VII-A) on the emulated Model I running the Table 17 driver:
@@ -47,9 +49,8 @@ DEFAULT_MAX_TSTATES = 10**9
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from peripherals.minimover import NO_SLIP_RATES
-
     from emu.minimover.driver_model import max_delay
+    from peripherals.minimover import NO_SLIP_RATES
 
     parser.add_argument("delay", metavar="D",
                         help="ARMBASIC's delay D: step period 1.2 + 0.03 D ms (VII-A), "

@@ -9,9 +9,6 @@ terminal, render the report, the JSON or the plot.
 
 from __future__ import annotations
 
-# start-up: this module imports the library inside its functions, so that
-# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
-
 import argparse
 import json
 import sys
@@ -20,6 +17,11 @@ from emu.commands._options import add_quiet_argument
 from emu.common.files import output_path
 # the defaults shown in --help (this imports the experiment at start-up)
 from emu.minimover.timing_experiment import DEFAULT_CONTS, DEFAULT_DELAYS, DEFAULT_STEPS
+
+# start-up: this module imports the library inside its functions, so that
+# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
+
+
 
 NAME = "timing"
 HELP = """Measure VII-A's step period 1.2 + 0.03 D ms on the emulated Table 17 driver (D and CONT sweeps, 1-6 motors, Table 3):

@@ -12,15 +12,17 @@ pins as a VCD.
 
 from __future__ import annotations
 
-# start-up: this module imports the library inside its functions, so that
-# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
-
 import argparse
 import sys
 
 from emu.commands._options import add_run_arguments, debug_targets, load_program, machine_options
 from emu.common.files import output_path
 from emu.common.numbers import tstates_arg
+
+# start-up: this module imports the library inside its functions, so that
+# `mm5 --help` and an argument error import no emulator (docs/architecture.md).
+
+
 
 NAME = "trace"
 HELP = """Trace a program instruction by instruction: T-state, address, bytes, mnemonic, registers, port I/O:

@@ -8,9 +8,9 @@ parse options and print; what a command did is described here.  (The
 
 from __future__ import annotations
 
+from emu.common.errors import UserError
 from emu.minimover import armbasic as ab
 from emu.minimover import driver_model as dm
-from emu.common.errors import UserError
 from emu.minimover.step_analysis import plot_step_timing
 from emu.trs80.clock import CLOCK_HZ
 

@@ -38,22 +38,21 @@ from typing import Sequence
 
 import numpy as np
 
-from emu.minimover import armbasic as ab
-from emu.minimover.armbasic import BLOCK, Placement, placement  # noqa: F401 - the session's API
-from emu.minimover import driver_model as dm
-from emu.common.errors import BudgetExceeded, UserError
-from emu.trs80.clock import CLOCK_HZ
-from emu.trs80.model1 import HALT_OPCODE
-from tools.assemble import assemble_file_cached
-from peripherals.run_record import EVENT_DTYPE
 import asm
-from peripherals.arm import ELBOW_TO_HAND_COUPLING
+from emu.common.errors import BudgetExceeded, UserError
+from emu.minimover import armbasic as ab
+from emu.minimover import driver_model as dm
+from emu.minimover.armbasic import BLOCK, Placement, placement  # noqa: F401 - the session's API
 from emu.minimover.keyscript import ms_to_tstates, schedule_key_script
 from emu.minimover.requests import (DEFAULT_DELAY, ArmRequest, CloseRequest,  # noqa: F401
-                                    ReadRequest, Request, ResetRequest, SetRequest,
-                                    StepRequest, arm_request, close_request, set_request,
-                                    step_request)
+                                    ReadRequest, Request, ResetRequest, SetRequest, StepRequest,
+                                    arm_request, close_request, set_request, step_request)
 from emu.minimover.rig import build_rig
+from emu.trs80.clock import CLOCK_HZ
+from emu.trs80.model1 import HALT_OPCODE
+from peripherals.arm import ELBOW_TO_HAND_COUPLING
+from peripherals.run_record import EVENT_DTYPE
+from tools.assemble import assemble_file_cached
 
 #: ARMBASIC's jump table, offsets from its base (asm/armbasic.asm).
 ENTRIES = {"STEP": 0, "CLOSE": 3, "SET": 6, "RESET": 9, "READ": 12, "ARM": 15, "STEPC": 18}

@@ -59,35 +59,34 @@ section 8, item 7).
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
 
+import asm
+from emu.common.errors import BudgetExceeded, UserError
 from emu.minimover import driver_model as dm
 from emu.minimover.driver_model import CONT_MAX, CONT_MIN  # noqa: F401 (re-exported)
 # The one reader and checker of @ statements and their arguments; the names
 # below are re-exported for the callers that used them from here.
-from emu.minimover.requests import (STEP_MAX, STEP_MIN, StepRequest,  # noqa: F401
-                                    check_arm_number, check_cont, check_step_count,
-                                    compensate_hand, delay_to_cont, step_request)
+from emu.minimover.requests import (STEP_MAX, STEP_MIN, StepRequest, check_arm_number,  # noqa: F401
+                                    check_cont, check_step_count, compensate_hand, delay_to_cont,
+                                    step_request)
 from emu.minimover.rig import build_rig
-from emu.common.errors import BudgetExceeded, UserError
 from emu.trs80.clock import tstates_to_ms
 from emu.trs80.memory_map import RAM_START
 from emu.trs80.model1 import HALT_OPCODE, HALT_TSTATES
 from emu.z80.cycles import CycleEngine
 from emu.z80.vcd import BusRecorder
-
+from peripherals.arm import ELBOW_TO_HAND_COUPLING
 # Motors, joints and ports (VI-B / VII-E: the card's base port for @ARM 1 and
 # @ARM 2): the one set in peripherals/minimover.py.
-from peripherals.minimover import (ARM_PORTS, JOINT_NAMES,  # noqa: E402,F401
-                                   PORT_AS_LISTED)
-from peripherals.minimover import MOTOR_COUNT as MOTORS  # noqa: E402
 from peripherals.minimover import MOTOR_NAMES  # noqa: E402
-import bisect
-import asm
-from peripherals.arm import ELBOW_TO_HAND_COUPLING
+from peripherals.minimover import ARM_PORTS, JOINT_NAMES  # noqa: E402,F401
+from peripherals.minimover import MOTOR_COUNT as MOTORS  # noqa: E402
+from peripherals.minimover import PORT_AS_LISTED
 from tools.assemble import assemble_file_cached
 
 CALL_OPCODE = 0xCD

@@ -16,8 +16,8 @@ from __future__ import annotations
 import math
 
 from emu.minimover import driver_model as dm
-from emu.trs80.clock import CLOCK_HZ, HEARTBEAT_TSTATES
 from emu.minimover.arm_session import ArmSession, heartbeat_handler
+from emu.trs80.clock import CLOCK_HZ, HEARTBEAT_TSTATES
 
 #: Table 3 (V-C): load, maximum no-slip half-steps per second, ARMBASIC delay.
 TABLE_3 = (("none", 525, 20), ("half", 370, 50), ("rated", 230, 100))

@@ -26,15 +26,13 @@ from dataclasses import dataclass, field
 
 from emu.basic.errors import Stop
 from emu.common.errors import BudgetExceeded, UserError
-from emu.minimover.arm_session import ArmSession
-from emu.minimover.keyscript import parse_key_script
-from peripherals.world import load_world_file
-from emu.trs80.clock import CLOCK_HZ
-from emu.minimover.keyscript import KeyScript
-from emu.trs80.memory_map import RAM_START, VIDEO_START
-from emu.minimover.arm_session import CommandBudgetExceeded
+from emu.minimover.arm_session import ArmSession, CommandBudgetExceeded
+from emu.minimover.keyscript import KeyScript, parse_key_script
 from emu.minimover.requests import (ReadRequest, ResetRequest, arm_request, close_request,
                                     set_request, step_request)
+from emu.trs80.clock import CLOCK_HZ
+from emu.trs80.memory_map import RAM_START, VIDEO_START
+from peripherals.world import load_world_file
 
 MOTORS = 6
 END_KEY = "0"

@@ -13,12 +13,12 @@ import os
 import sys
 from dataclasses import dataclass
 
-from emu.minimover.basic_arm import open_host
 from emu.basic.interpreter import Interpreter, RunResult
+from emu.basic.tokens import split_line_number
 from emu.common.errors import UserError
+from emu.minimover.basic_arm import open_host
 from emu.trs80.clock import CLOCK_HZ
 from peripherals.arm import ArmPose
-from emu.basic.tokens import split_line_number
 
 #: default budget: one minute of emulated @ command time
 DEFAULT_BUDGET_TSTATES = int(60 * CLOCK_HZ)

@@ -16,12 +16,13 @@ prints it.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+
 import asm
-from tools.assemble import assemble_file
 from emu.minimover.rig import build_rig
 from peripherals.arm import MiniMoverArm
 from peripherals.minimover import ARM_PORTS, AUX_INPUT_OFFSET, HAND, MOTOR_COUNT, MOTOR_NAMES
 from peripherals.minimover_card import winding_list
+from tools.assemble import assemble_file
 
 PROGRAM_ORG = 0x4200
 RESULT_ADDR = 0x4300        # where the IN program stores what it read

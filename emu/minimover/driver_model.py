@@ -37,19 +37,18 @@ import functools
 import numbers
 import operator
 from dataclasses import dataclass, field
+from fractions import Fraction
 from typing import Sequence
 
 from emu.common.errors import UserError
-from emu.trs80.clock import CLOCK_HZ, tstates_to_ms
+from emu.trs80.clock import CLOCK_HZ, CRYSTAL_HZ, tstates_to_ms
 from emu.z80 import isa
-
 # Table 16 (TABP, Table 17 line 162), the listing's PORT 0C8H and the card's
 # ports for @ARM 1/2 (VI-B): the one set in peripherals/minimover.py.
 from peripherals.minimover import ARM_PORTS as CARD_PORTS  # noqa: F401 (re-exported)
 from peripherals.minimover import MOTOR_COUNT as MOTORS
 from peripherals.minimover import PHASE_TABLE, PORT_AS_LISTED  # noqa: F401 (re-exported)
-from fractions import Fraction
-from emu.trs80.clock import CRYSTAL_HZ
+
 #: Code-relative address of TABP (Table 17 line 162) and the code length.
 TABP_OFFSET = 0x00B4
 CODE_LENGTH = 0x00BC

@@ -35,8 +35,7 @@ from fractions import Fraction
 
 from emu.common.errors import UserError
 from emu.trs80.clock import CRYSTAL_HZ
-from emu.trs80.keyboard import key_position
-from emu.trs80.keyboard import LAYOUT
+from emu.trs80.keyboard import LAYOUT, key_position
 
 #: A key given without an END is held this long (ms).
 TAP_MS = Fraction(50)

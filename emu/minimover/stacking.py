@@ -50,19 +50,18 @@ on the emulated machine by :func:`set_periods`) is seen n times.
 from __future__ import annotations
 
 import json
-import sys
 import math
+import sys
 from dataclasses import dataclass, field
 from fractions import Fraction
-
-from peripherals import kinematics as kin
-from emu.minimover.basic_runner import parse_start
-from emu.minimover.arm_session import ArmSession
-from peripherals.world import World
-from emu.minimover.keyscript import TSTATES_PER_MS
 from pathlib import Path
+
 from emu.common.files import write_bytes
-from peripherals.world import hand_geometry
+from emu.minimover.arm_session import ArmSession
+from emu.minimover.basic_runner import parse_start
+from emu.minimover.keyscript import TSTATES_PER_MS
+from peripherals import kinematics as kin
+from peripherals.world import World, hand_geometry
 
 #: the layout (inches)
 RADIUS_IN = 7.5

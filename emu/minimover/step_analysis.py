@@ -23,15 +23,16 @@ from __future__ import annotations
 import importlib.util
 import os
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 from typing import Sequence
 
-from emu.minimover import driver_model as dm
+import numpy as np
+
 from emu.common.errors import UserError
 from emu.common.files import atomic_write
+from emu.minimover import driver_model as dm
 from emu.trs80.clock import CLOCK_HZ, tstates_to_ms
 from peripherals.minimover import JOINT_NAMES, MOTOR_IDENTIFIERS, MOTOR_NAMES
-from types import SimpleNamespace
-import numpy as np
 
 TEXT_DIAGRAM_COLUMNS = 60
 
@@ -226,7 +227,7 @@ def draw_timing_diagram(rows: Sequence[TimingRow], path, *, end_ms: float, title
     (slipped, Table 3), orange (stalled at an end stop, Table 2) or grey
     (indeterminate).  The legend sits outside the plotting area, so it never
     covers a tick."""
-    import matplotlib   # start-up: only a command that plots pays for matplotlib
+    import matplotlib  # start-up: only a command that plots pays for matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -318,7 +319,7 @@ def plot_schedule_timing(schedule: "dm.Schedule", path, title: str = "") -> None
 def plot_period_vs_delay(path, delays: Sequence[int] = range(0, 201)) -> None:
     """Pass period against D for 1..6 motors stepping, beside 1.2 + 0.03 D."""
     require_matplotlib()
-    import matplotlib   # start-up: only a command that plots pays for matplotlib
+    import matplotlib  # start-up: only a command that plots pays for matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -347,7 +348,7 @@ def plot_measured_period_vs_delay(results, path) -> None:
     motors (emu.minimover.timing_experiment.measure_all's results), beside
     VII-A's 1.2 + 0.03 D ms, and the difference in microseconds."""
     require_matplotlib()
-    import matplotlib   # start-up: only a command that plots pays for matplotlib
+    import matplotlib  # start-up: only a command that plots pays for matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -382,7 +383,7 @@ def save_figure(fig, path: str | os.PathLike, dpi: int = 110) -> None:
 
     The "Software" metadata is left out so that the same figure gives the
     same bytes whatever matplotlib version drew it."""
-    import matplotlib.pyplot as plt   # start-up: only a command that plots pays for matplotlib
+    import matplotlib.pyplot as plt  # start-up: only a command that plots pays for matplotlib
 
     try:
         atomic_write(path, lambda handle: fig.savefig(handle, format="png", dpi=dpi,

@@ -21,9 +21,9 @@ trap then undoes as it does after a full-speed run).
 from __future__ import annotations
 
 from contextlib import contextmanager
-from tools.expressions import CODE
-from emu.tracing import trace_lines, trace_records
 
+from emu.tracing import trace_lines, trace_records
+from tools.expressions import CODE
 
 #: The width the trace columns are padded to before the source line.
 SOURCE_COLUMN = 118

@@ -16,9 +16,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from emu.minimover.arm_session import ArmSession
 from emu.minimover.keyscript import ms_to_tstates
 from peripherals import kinematics as kin
-from emu.minimover.arm_session import ArmSession
 
 HOLD_MS = 250           # each key held this long
 GAP_MS = 100            # between keys

@@ -12,8 +12,7 @@ from dataclasses import dataclass
 from emu.common.errors import UserError
 from emu.common.numbers import parse_int_list
 from emu.minimover import driver_model as dm
-from emu.minimover.timing_experiment import (DEFAULT_CONTS, DEFAULT_DELAYS, TABLE_3_STEPS,
-                                             all_agree)
+from emu.minimover.timing_experiment import DEFAULT_CONTS, DEFAULT_DELAYS, TABLE_3_STEPS, all_agree
 from emu.trs80.clock import tstates_to_ms
 
 STEPS_RANGE = (2, 1000)

@@ -34,10 +34,10 @@ import os
 from typing import Callable
 
 from emu.common.errors import UserError
-from emu.z80.bus import Bus
 from emu.trs80.iobus import IOBus
 from emu.trs80.keyboard import KEYBOARD_END, KEYBOARD_START, Keyboard
 from emu.trs80.video import VIDEO_END, VIDEO_START, render_text
+from emu.z80.bus import Bus
 
 ROM_START = 0x0000
 ROM_END = 0x3000          # exclusive: 12K of Level II ROM

@@ -31,10 +31,10 @@ import os
 
 from emu.common.errors import UserError
 from emu.machine import HALT_OPCODE, HALT_TSTATES, IOEvent, Machine
+from emu.scheduler import EventScheduler
 from emu.trs80.clock import CLOCK_HZ, HEARTBEAT_TSTATES
 from emu.trs80.iobus import CassettePortFF, IOBus
 from emu.trs80.memory_map import LATCH_HEARTBEAT, RAM_START, Model1Memory
-from emu.scheduler import EventScheduler
 from emu.z80.cpu import Z80
 
 HEARTBEAT_EVENT = "EI heartbeat"

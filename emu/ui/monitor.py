@@ -20,8 +20,8 @@ import signal
 import sys
 
 from emu.common.errors import UserError
-from peripherals.minimover_card import MOTOR_NAMES, winding_list
 from emu.ui.session import FLAG_NAMES, Session, flag_text, registers_of
+from peripherals.minimover_card import MOTOR_NAMES, winding_list
 
 PROMPT = "(mm5) "
 DEFAULT_BUDGET = 10**8

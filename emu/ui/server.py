@@ -50,9 +50,9 @@ from importlib import resources
 from urllib.parse import parse_qs, urlparse
 
 from emu.common.errors import UserError
+from emu.common.numbers import parse_int
 from emu.minimover.requests import make_request, split_arguments
 from emu.ui.session import Session
-from emu.common.numbers import parse_int
 
 STATIC_FILES = {"lab.html": "text/html; charset=utf-8", "lab.css": "text/css; charset=utf-8",
                 "lab.js": "text/javascript; charset=utf-8",

@@ -31,31 +31,28 @@ and the arm drawings show what any program does to the card.
 
 from __future__ import annotations
 
+import math
 import os
 import re
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 from emu.common.errors import UserError
-from emu.trs80.clock import CLOCK_HZ
-from emu.ui.arm_view import arm_drawing
 from emu.debugger import Debugger, SourceMap, Stop
-from peripherals.world import world_from
-from peripherals.arm import MiniMoverArm
 from emu.minimover import driver_model as dm
-from emu.minimover.armbasic import StepRunner
+from emu.minimover.armbasic import CALL_TSTATES, StepRunner
 from emu.minimover.requests import step_request
 from emu.minimover.rig import build_rig
-from tools.assemble import assemble_source
+from emu.trs80.clock import CLOCK_HZ
 from emu.trs80.cmdfile import parse_cmd
-from emu.z80.disasm import disassemble
-from tools.expressions import CODE, DATA
-from tools.expressions import Evaluator, ExprError, Value
+from emu.ui.arm_view import arm_drawing
 from emu.z80.cycles import CycleEngine
-from emu.z80.disasm import disassemble_one
+from emu.z80.disasm import disassemble, disassemble_one
+from peripherals.arm import MiniMoverArm
 from peripherals.minimover_card import MOTOR_NAMES
-from emu.minimover.armbasic import CALL_TSTATES
-import math
+from peripherals.world import world_from
+from tools.assemble import assemble_source
+from tools.expressions import CODE, DATA, Evaluator, ExprError, Value
 
 #: Registers as the faces show them: (name, how to get it from get_state()).
 REGISTER_NAMES = ("AF", "BC", "DE", "HL", "IX", "IY", "SP", "PC",

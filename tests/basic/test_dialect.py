@@ -175,6 +175,7 @@ def test_stop_prints_break():
 
 def test_immediate_mode_list_run_new():
     import io
+
     from emu.minimover.basic_runner import repl
     it = Interpreter()
     stdin = io.StringIO('10 PRINT "HI"\n20 PRINT 2*3\nLIST\nRUN\nPRINT 1+1\nNEW\nLIST\n')

@@ -115,8 +115,8 @@ def test_cmd_written_by_mm5_asm_runs_on_the_model1(tmp_path, capsys):
 def test_progress_line_on_a_terminal_ends_where_the_plain_run_ends(tmp_path, capsys, monkeypatch):
     """A long run shows a progress line when stderr is a terminal; cutting the
     run into chunks for it changes nothing: same T-state, same registers."""
-    import emu.debugger as debugger
     import emu.common.progress as progress
+    import emu.debugger as debugger
 
     # LD BC,0 / loop: DEC BC / LD A,B / OR C / JR NZ,loop / HALT: 1,703,945 T
     delay = bytes([0x01, 0x00, 0x00, 0x0B, 0x78, 0xB1, 0x20, 0xFB, 0x76])

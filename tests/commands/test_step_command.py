@@ -8,8 +8,8 @@ import os
 import numpy as np
 import pytest
 
-from emu.minimover import driver_model as dm
 from emu.cli import main
+from emu.minimover import driver_model as dm
 from emu.trs80.clock import CLOCK_HZ
 from peripherals.run_record import read_events_csv, read_vcd
 
@@ -103,6 +103,7 @@ def test_files_written_whole(capsys, tmp_path):
     # The shoulder is sent Table 16 states 1, 2, 3 (5, 4, 6) from free (0):
     # phi1 on then off, phi3 on, phi2 on, at the latch strobes' T-states.
     from fractions import Fraction
+
     from peripherals.run_record import tstate_to_ns
     clock = Fraction(10_644_500, 6)
     schedule = dm.latch_schedule([21, 3, 0, 0, 0, 0], dm.cont_for_delay(50),

@@ -6,15 +6,15 @@ import json
 
 import pytest
 
-from emu.minimover import driver_model as dm
 from emu.cli import main
+from emu.minimover import driver_model as dm
 from emu.trs80.clock import CLOCK_HZ
 
 
 @pytest.fixture(scope="module")
 def results():
-    import io
     import contextlib
+    import io
 
     buffer = io.StringIO()
     with contextlib.redirect_stdout(buffer):

@@ -229,10 +229,9 @@ def test_sigterm_leaves_no_temporary_file(tmp_path):
 
 
 def test_a_closed_stdout_still_writes_the_files_then_reports_it(tmp_path):
+    import fcntl
     import subprocess
     import sys
-
-    import fcntl
 
     # The pipe as small as Linux allows (one page), so the 8.7 kB of JSON
     # cannot all fit in it before the reader goes away, however late this

@@ -2,10 +2,10 @@
 
 import pytest
 
+from emu.common.errors import UserError
 from emu.minimover import driver_model as dm
 from emu.minimover.arm_session import ArmSession, CommandBudgetExceeded, placement
 from emu.minimover.armbasic import StepRunner
-from emu.common.errors import UserError
 from emu.minimover.keyscript import ms_to_tstates, parse_key_script
 
 

@@ -10,11 +10,12 @@ static T-state count of every latch write from the Zilog instruction timings
 from __future__ import annotations
 
 import pytest
-from hypothesis import example, given, settings, strategies as st
+from hypothesis import example, given, settings
+from hypothesis import strategies as st
 
+from emu.common.errors import BudgetExceeded, UserError
 from emu.minimover import armbasic
 from emu.minimover import driver_model as dm
-from emu.common.errors import BudgetExceeded, UserError
 from peripherals.arm import MiniMoverArm
 
 # A load address whose TABP (load + B4H = 7EFEH) crosses a page for PHASE

@@ -10,11 +10,12 @@ import json
 import math
 
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
+from emu.common.errors import UserError
 from emu.minimover import driver_model as dm
 from emu.minimover import step_analysis as sa
-from emu.common.errors import UserError
 
 small = st.integers(-300, 300)
 full = st.integers(-32767, 32767)
@@ -427,9 +428,9 @@ def test_relative_branches_land_on_their_labels():
 
 @pytest.fixture(scope="module")
 def assembled_driver():
+    import asm
     from emu.z80 import isa
     from tools import assemble
-    import asm
     source = asm.source_path()
     org = 0x7000
     program = assemble.assemble_file(source, defines={"PORT": 0x98}, org=org)
@@ -551,10 +552,10 @@ def _run_driver_on_cpu(steps_calls, cont, org, port=0x98, phase_bytes=None):
     """Assemble asm/driver.asm, CALL STEP once per step vector on a FlatBus,
     and return per call the (port, value, T from STEP's first T-state) of
     every OUT and the T-states to the return."""
+    import asm
     from emu.z80 import bus as bus_module
     from emu.z80 import cpu as cpu_module
     from tools import assemble
-    import asm
     program = assemble.assemble_file(asm.source_path(), defines={"PORT": port}, org=org)
     symbols = {k.upper(): v for k, v in program.symbols.items()}
     bus = bus_module.FlatBus()
@@ -641,9 +642,8 @@ def test_reference_accepts_numpy_integers():
     (1.5, "CONT: not an integer: 1.5"),
 ])
 def test_one_cont_check_for_the_model_and_the_runner(bad, message):
-    from emu.minimover import armbasic
-    from emu.minimover import driver_model
     from emu.common.errors import UserError
+    from emu.minimover import armbasic, driver_model
 
     assert armbasic.check_cont is driver_model.check_cont
     with pytest.raises(UserError, match=message.replace(".", r"\.")):

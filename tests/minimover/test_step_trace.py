@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import re
 
-from emu.minimover.armbasic import StepRunner
 from emu.cli import main
+from emu.minimover.armbasic import StepRunner
 
 
 def test_trace_has_every_instruction_with_its_source_line(tmp_path, capsys):

@@ -9,8 +9,8 @@ from fractions import Fraction
 
 import pytest
 
-from peripherals.arm import (BASE, DEFAULT_POSE, TABLE13_START_POSE, ELBOW, ELBOW_TO_HAND_COUPLING, HAND,
-                             SHOULDER, WRIST_LEFT, WRIST_RIGHT, ArmPose, MiniMoverArm)
+from peripherals.arm import (BASE, DEFAULT_POSE, ELBOW, ELBOW_TO_HAND_COUPLING, HAND, SHOULDER,
+                             TABLE13_START_POSE, WRIST_LEFT, WRIST_RIGHT, ArmPose, MiniMoverArm)
 from peripherals.stepper import PHASE_SEQUENCE
 
 SLOW = 100_000

@@ -10,9 +10,8 @@ final state, the error messages."""
 import json
 import os
 
-import pytest
-
 import arm_scenarios
+import pytest
 
 RECORDS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "arm_records.json")
 
@@ -45,7 +44,6 @@ from peripherals import kinematics as kin  # noqa: E402
 from peripherals.arm import ArmPose, MiniMoverArm  # noqa: E402
 from peripherals.minimover import PHASE_TABLE  # noqa: E402
 from peripherals.world import Box, World  # noqa: E402
-
 
 # The moves (arm_setups draws them): (motor, half-steps per write: 1-3 either way or 4 = the opposite state, T-states
 # between writes, writes, free the motor and back-drive it afterwards by this many)

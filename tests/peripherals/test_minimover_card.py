@@ -5,9 +5,8 @@ import pytest
 
 from emu.common.errors import UserError
 from emu.trs80.iobus import IOBus
-from peripherals.minimover_card import (MOTOR_NAMES, PHASE_TABLE, MiniMoverCard,
-                                        describe_pattern, energised_windings,
-                                        parse_card_spec)
+from peripherals.minimover_card import (MOTOR_NAMES, PHASE_TABLE, MiniMoverCard, describe_pattern,
+                                        energised_windings, parse_card_spec)
 
 # VI-B, the two address tables, in decimal as printed.
 VI_B_FIRST_SET = {152: "Base Motor", 153: "Shoulder Motor", 154: "Elbow Motor",

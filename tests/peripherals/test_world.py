@@ -5,8 +5,8 @@ import json
 
 import pytest
 
-from emu.minimover.arm_session import ArmSession
 from emu.common.errors import UserError
+from emu.minimover.arm_session import ArmSession
 from peripherals import kinematics as kin
 from peripherals.arm import ArmPose, MiniMoverArm
 from peripherals.world import Box, World, build_world, load_world_file, parse_box_spec

@@ -13,8 +13,7 @@ from emu.common.errors import UserError
 from emu.common.symbols import parse_symbols
 from emu.z80.disasm import listing
 from tools.assemble import assemble_file, output_bytes
-from tools.objformats import (detect_format, intel_hex, load_image, read_intel_hex,
-                              trs80_cmd)
+from tools.objformats import detect_format, intel_hex, load_image, read_intel_hex, trs80_cmd
 
 
 @pytest.fixture(scope="module")

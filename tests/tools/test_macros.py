@@ -285,7 +285,8 @@ def test_directive_words_can_still_name_symbols():
 ])
 def test_one_comment_stripper_for_the_macro_reader_and_the_assembler(line, code):
     from tools import expressions
-    from tools.assemble import AsmError, strip_comment as assembler_strip
+    from tools.assemble import AsmError
+    from tools.assemble import strip_comment as assembler_strip
 
     assert expressions.strip_comment(line) == code
     if "open" in line:

@@ -5,8 +5,7 @@ from pathlib import Path
 import pytest
 
 from emu.common.errors import UserError
-from emu.trs80.memory_map import (LATCH_HEARTBEAT, RAM_START, ROM_SIZE, Model1Memory,
-                                  check_ram_size)
+from emu.trs80.memory_map import LATCH_HEARTBEAT, RAM_START, ROM_SIZE, Model1Memory, check_ram_size
 from emu.trs80.video import render_text
 
 

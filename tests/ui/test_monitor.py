@@ -8,8 +8,8 @@ import re
 import signal
 import threading
 
-from emu.minimover.armbasic import StepRunner
 from emu.cli import main
+from emu.minimover.armbasic import StepRunner
 from emu.ui.monitor import Monitor, run_monitor
 from emu.ui.session import Session
 

@@ -8,8 +8,8 @@ import json
 
 import pytest
 
-from emu.minimover.armbasic import CALL_TSTATES, StepRunner
 from emu.common.errors import UserError
+from emu.minimover.armbasic import CALL_TSTATES, StepRunner
 from emu.trs80.model1 import HALT_TSTATES
 from emu.ui.session import Session
 
@@ -148,9 +148,7 @@ def test_world_boxes_are_drawn_from_the_arms_world_and_reset_puts_them_back():
 
 
 def test_binary_and_cmd_sessions(tmp_path):
-    from tools.assemble import output_bytes
-
-    from tools.assemble import assemble_source
+    from tools.assemble import assemble_source, output_bytes
     program = assemble_source(" LD A,5\n OUT (98H),A\n HALT\n END 4200H\n", org=0x4200)
     raw = tmp_path / "prog.bin"
     raw.write_bytes(program.flat_image())
