@@ -2,7 +2,7 @@
 
 ``Z80(bus, engine="blocks")`` runs on this engine; ``engine="closures"`` on
 the per-instruction closures of emu/z80/cpu.py.  Both are generated from the
-same handler templates (``cpu.TEMPLATES``): this module writes no instruction
+same handler templates (``handlers.HANDLERS``): this module writes no instruction
 semantics of its own.  The design is described in docs/z80-core.md, "The
 block engine"; in short:
 
@@ -17,7 +17,7 @@ block engine"; in short:
   It ends at an instruction whose next PC is known only at run time (RET,
   JP (HL)...), one that may end the run (HALT, EI, RETN/RETI), a branch back
   to its own start (then it loops), an address already in it, or
-  ``MAX_BLOCK_INSTRUCTIONS``.  Its source is the instructions' templates one
+  ``BlockOptions.max_block_instructions``.  Its source is the instructions' templates one
   after another, with the operand bytes, the displacement and PC as literals
   (they were read from memory when the block was compiled), the T-state
   count and the instruction counter ``r`` kept as offsets from the block's
@@ -56,54 +56,99 @@ block engine"; in short:
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import re
+import textwrap
 import time
 import types
+from dataclasses import dataclass
 
-from emu.z80 import cpu as _cpu
+import numpy
 
-#: A block ends after this many instructions (longer straight-line code is
-#: split into consecutive blocks).
-MAX_BLOCK_INSTRUCTIONS = 64
-#: A block's tree holds at most this many instructions in all (a tail that
-#: both arms of a branch share counts once per arm); past it, taken
-#: branches are side exits.
-MAX_TREE_INSTRUCTIONS = 96
-#: Taken branches followed on one path of a block.
-MAX_FORKS = 4
-#: Taken branches back into a path (an inner loop's back edge, as the CRC
-#: routine's JP NZ,CRCLP in ZEXDOC) followed on one path: the loop's next
-#: pass is unrolled into the tree.  Each counts as a fork too.
-MAX_UNROLLS = 3
+from emu.z80 import effects as _effects
+from emu.z80 import handlers as _handlers
+from emu.z80 import ir, isa
+from emu.z80.passes import known_pairs, sink_wz, virtual_sp
+
+#: The passes a block's code goes through, in the order they run (each can
+#: be switched off in BlockOptions.passes):
+#:   summarise_loops  counted loops fast-forwarded exactly (_loop_summary);
+#:   unroll_loops     an inner loop's back edge followed as the next pass,
+#:                    up to max_unrolls times on a path (block_instructions);
+#:   q_marker         Q's marker stored only where it is seen (_drop_unseen_q);
+#:   dead_stores      stores to Q's marker, WZ and F the block overwrites
+#:                    unread dropped (_drop_dead_stores);
+#:   virtual_sp       SP as the cell plus an offset known on the path (_virtual_sp);
+#:   known_pairs      pairs set to literals folded, EA not recomputed (_known_pairs);
+#:   sink_wz          WZ stored only where it can be seen (_sink_wz).
+PASSES = ("summarise_loops", "unroll_loops", "q_marker", "dead_stores", "virtual_sp", "known_pairs",
+          "sink_wz")
+
+
+@dataclass(frozen=True)
+class BlockOptions:
+    """How blocks are built: the passes that are on and the limits of a block.
+
+    Given to each CPU (``Z80(bus, engine="blocks", block_options=...)``) and
+    part of the code cache's key, so two option sets never share a compiled
+    code object.
+
+    ``passes``: the names (of PASSES) that are on.  ``max_block_instructions``:
+    a path ends after this many instructions (longer straight-line code is
+    split into consecutive blocks).  ``max_tree_instructions``: a block's tree
+    holds at most this many in all (a tail both arms of a branch share counts
+    once per arm); past it, taken branches are side exits.  ``max_forks``:
+    taken branches followed on one path.  ``max_unrolls``: taken branches
+    back into a path (an inner loop's back edge, as the CRC routine's JP
+    NZ,CRCLP in ZEXDOC) followed on one path, each counting as a fork too."""
+
+    passes: tuple = PASSES
+    max_block_instructions: int = 64
+    max_tree_instructions: int = 96
+    max_forks: int = 4
+    max_unrolls: int = 3
+
+    def __post_init__(self) -> None:
+        unknown = set(self.passes) - set(PASSES)
+        if unknown:
+            raise ValueError(f"unknown block passes {sorted(unknown)}: choose from {', '.join(PASSES)}")
+        # one spelling per set of passes: PASSES order, no repeats
+        object.__setattr__(self, "passes", tuple(p for p in PASSES if p in self.passes))
+
+    def on(self, name: str) -> bool:
+        """Whether pass ``name`` is on."""
+        if name not in PASSES:
+            raise KeyError(name)
+        return name in self.passes
+
+    def without(self, *names: str) -> "BlockOptions":
+        """These options with the passes ``names`` off."""
+        for name in names:
+            if name not in PASSES:
+                raise KeyError(name)
+        return dataclasses.replace(self, passes=tuple(p for p in self.passes if p not in names))
+
+
+#: The options a CPU gets when it is given none.
+DEFAULT_OPTIONS = BlockOptions()
+
 #: Compiled blocks kept per CPU; reaching it flushes the CPU's cache.
 MAX_LIVE_BLOCKS = 8192
 #: Code objects kept module-wide (shared by every CPU), oldest evicted first.
 MAX_CODE_OBJECTS = 16384
 #: Writes into compiled code at one address before it counts as volatile.
 VOLATILE_AFTER = 2
-#: Counted loops (the delay loop, DJNZ to itself) fast-forwarded exactly; see
-#: _loop_summary.  The benchmarks turn it off to show the plain loop's speed.
-SUMMARISE_LOOPS = True
-#: Stores to Q's marker, WZ and F that the block overwrites unread dropped
-#: (_drop_dead_stores).
-DROP_DEAD_STORES = True
 
-# (table, opcode) -> (mnemonic, template with its T-states filled in, params).
-# With the instruction spec (cpu.HANDLERS) the templates name their timing
-# and cpu._timing fills in the spec's numbers; before it, they hold literals.
-if hasattr(_cpu, "HANDLERS"):
-    _TEMPLATES = {key: (h.mnemonic, _cpu._timing(h.table, h.opcode, h.mnemonic, h.template).strip("\n"),
-                        h.params) for key, h in _cpu.HANDLERS.items()}
-else:
-    _TEMPLATES = _cpu.TEMPLATES.templates
+# (table, opcode) -> (mnemonic, template with its T-states filled in, params):
+# the templates name their timing and handlers._timing fills in the spec's numbers.
+_TEMPLATES = {key: (h.mnemonic, _handlers._timing(h.table, h.opcode, h.mnemonic, h.template).strip("\n"),
+                    h.params) for key, h in _handlers.HANDLERS.items()}
 
 
 def _tail_timing(text: str) -> str:
-    """The core tail's timing names as the spec's numbers (when there is a spec)."""
-    if hasattr(_cpu, "_TAIL_TIMING"):
-        return _cpu._TAIL_TIMING.sub(lambda m: str(_cpu._tail_timing()[m.group(0)]), text)
-    return text.replace("HALT_M1_TSTATES", "4")
+    """The core tail's timing names as the spec's numbers."""
+    return _handlers._TAIL_TIMING.sub(lambda m: str(_handlers._tail_timing()[m.group(0)]), text)
 
 # ---------------------------------------------------------------------------
 # Macro expansion: the closure engine's, with every memory write checked
@@ -121,7 +166,7 @@ _POP2 = re.compile(r"POP2\((\w+), (\w+)\)")
 
 
 def expand_checked(body: str, read_hooks: bool = True) -> str:
-    """``cpu._expand`` with WRITE/PUSH/PUSH2 stored directly only where
+    """``handlers._expand`` with WRITE/PUSH/PUSH2 stored directly only where
     ``direct`` says so (the bus's direct window, less every byte compiled
     code was built from: BlockCache keeps it); any other write goes through
     ``write_slow``, which honours the window, calls the bus, and invalidates
@@ -170,7 +215,7 @@ def expand_checked(body: str, read_hooks: bool = True) -> str:
                     f"{indent}    write_slow(sp, {low})"]
             continue
         out.append(line)
-    return _cpu._expand("\n".join(out))
+    return _handlers._expand("\n".join(out))
 
 
 # ---------------------------------------------------------------------------
@@ -179,7 +224,7 @@ def expand_checked(body: str, read_hooks: bool = True) -> str:
 
 # A prefix handler: some statements, then the next table's handler for the byte at PC+n.
 _DISPATCH = re.compile(r"(?P<pre>(?:.*\n)?)return (?P<table>\w+)_ops\[ARG\((?P<n>\d)\)\]\((?:ea)?\)", re.S)
-# An ignored DD/FD before an opcode that does not involve HL (cpu._fill_passthrough).
+# An ignored DD/FD before an opcode that does not involve HL (handlers._fill_passthrough).
 _PASSTHROUGH = re.compile(r"NEXT\(1\)\nt \+= 4\nn = base_(?P<op>[0-9A-F]{2})\(\)\nt -= 4\nreturn n \+ 4")
 _RETURN = re.compile(r"^(\s*)return (\d+)$", re.M)
 _PC_ASSIGN = re.compile(r"(?<![\w.])pc\s*=(?!=)")
@@ -197,7 +242,7 @@ class Instruction:
     from, and whether it falls through to ``next`` after ``tstates``."""
 
     __slots__ = ("addr", "frags", "addrs", "sequential", "tstates", "next", "callout", "term_base", "text",
-                 "kind", "flow", "targets", "mnemonic")
+                 "kind", "flow", "targets", "mnemonic", "control", "target", "return_address", "ret_tstates")
 
     def __init__(self, addr: int) -> None:
         self.addr = addr
@@ -216,6 +261,10 @@ class Instruction:
         self.flow = ""            # the last fragment as it runs inside a block (jump/branch)
         self.targets: set = set()  # literal PCs its side exits may set (branch)
         self.mnemonic = ""         # an unprefixed instruction's mnemonic (the loop idioms)
+        self.control = None        # its control-flow kind (isa.Encoding.flow)
+        self.target = None         # a jump's or call's literal target (isa.LITERAL_TARGET_FLOWS)
+        self.return_address = None  # the address an unprefixed CALL or RST pushes
+        self.ret_tstates = None    # a return's T-states
 
 
 def _operands(text: str, base: int, memory, addrs: list[int]) -> str:
@@ -278,8 +327,10 @@ def _decode(memory, addr: int, read_hooks: bool) -> Instruction:
     table, base, toff, tadd = "base", addr, 0, 0
     ins.addrs.append(addr)
     opcode = memory[addr]
+    effects = _effects.Effects()
     while True:
         _mnemonic, body, _params = _TEMPLATES[(table, opcode)]
+        effects = effects | _effects.EFFECTS[(table, opcode)]
         m = _DISPATCH.fullmatch(body)
         if m:
             pre = m["pre"].strip("\n")
@@ -309,41 +360,47 @@ def _decode(memory, addr: int, read_hooks: bool) -> Instruction:
                  for t, b, off in ins.frags]
     last = ins.frags[-1][0]
     ins.text = "\n".join(t for t, _ in ins.frags)
-    ins.callout = bool(_CALLOUT.search(ins.text))
+    # it calls out of the CPU: a port, a memory write (write_slow: the bus,
+    # code), a data read where the bus has hooks (its effects, from the templates)
+    ins.callout = (effects.port_reads or effects.port_writes or effects.memory_writes
+                   or (read_hooks and effects.memory_reads))
+    assert ins.callout == bool(_CALLOUT.search(ins.text)), ins.text
+    # Where control goes is the spec's (isa: Encoding.flow, the target from
+    # the instruction's bytes); the text only gives the statements to keep.
+    entry = isa.TABLE_ENTRIES[table][opcode]
+    control = ins.control = entry.flow
+    if control in isa.LITERAL_TARGET_FLOWS:
+        ins.target = _literal_target(memory, ins.term_base)
+    if control in (isa.FLOW_CALL, isa.FLOW_CALL_CONDITIONAL) and ins.mnemonic:
+        ins.return_address = (addr + entry.encoding.length) & 0xFFFF
     lines = last.split("\n")
-    returns = [i for i, line in enumerate(lines) if line.lstrip().startswith("return")]
-    nexts = [line for line in lines if _NEXT_LINE in line]
-    if "stop = -1" in ins.text or not lines[-1].startswith("return"):
-        return ins
-    tstates = int(_RETURN.match(lines[-1])[2])
-    if (len(returns) == 1 and len(nexts) == 1 and nexts[0].startswith(_NEXT_LINE)
-            and not _PC_ASSIGN.search(ins.text)):
+    if effects.stops:
+        return ins              # it may end the run (EI, HALT, RETN/RETI): the block ends with it
+    tstates = int(_RETURN.fullmatch(lines[-1])[2])      # T-states of the way that falls through
+    if control == isa.FLOW_RETURN:
+        ins.ret_tstates = tstates
+    if control == isa.FLOW_NEXT:
+        nexts = [line for line in lines if line.startswith(_NEXT_LINE)]
+        assert len(nexts) == 1 and not _PC_ASSIGN.search(ins.text), ins.text
         ins.sequential = True
         ins.kind = "seq"
         ins.tstates = tstates
         ins.next = int(nexts[0][len(_NEXT_LINE):])
         return ins
-    if len(returns) == 1 and not nexts and len(lines) >= 2:
-        # an unconditional jump to a literal (JP nn, JR e, CALL nn, RST p)
-        m = re.fullmatch(r"pc = (wz = )?(\d+|wz)", lines[-2])
-        if m is None:
-            return ins
-        target = m[2]
-        if target == "wz":
-            assigns = [re.fullmatch(r"wz = (\d+)", line) for line in lines[:-2]]
-            assigns = [a for a in assigns if a is not None]
-            if not assigns or _PC_ASSIGN.search("\n".join(lines[:-2])):
-                return ins
-            target = assigns[-1][1]
-        elif _PC_ASSIGN.search("\n".join(lines[:-2])):
-            return ins
+    if control in (isa.FLOW_JUMP, isa.FLOW_CALL):
+        # JP nn, JR e, CALL nn, RST p: the statements before PC's assignment
+        target = ins.target
+        sets_wz = lines[-2] == f"pc = wz = {target}"
+        assert sets_wz or lines[-2] == "pc = wz", ins.text
         ins.kind = "jump"
         ins.tstates = tstates
-        ins.next = int(target)
-        ins.flow = "\n".join(lines[:-2] + ([f"wz = {target}"] if m[1] else []))
+        ins.next = target
+        ins.flow = "\n".join(lines[:-2] + ([f"wz = {target}"] if sets_wz else []))
         return ins
+    if control not in isa.CONDITIONAL_FLOWS:
+        return ins              # JP (HL), RET, HALT: PC known only at run time
     # a conditional branch, a conditional call or return, DJNZ, a repeating
-    # block instruction: nested returns are side exits, the end falls through
+    # block instruction: the taken way is a nested exit, the end falls through
     m = re.fullmatch(r"(?P<head>(?:.*\n)?)if (?P<cond>.+): pc = (?P<to>.+)\nelse: "
                      + _NEXT_LINE + r"(?P<next>\d+)\nreturn (?P<t>\d+)", last, re.S)
     if m:   # JP cc,nn: the one-line if/else as a nested exit
@@ -352,32 +409,27 @@ def _decode(memory, addr: int, read_hooks: bool) -> Instruction:
         lines = last.split("\n")
         ins.frags[-1] = (last, ins.frags[-1][1])
         ins.text = "\n".join(t for t, _ in ins.frags)
-    if not (len(lines) >= 2 and lines[-2].startswith(_NEXT_LINE)):
-        return ins
-    body = lines[:-2]
-    if any(not line.startswith(" ") and (_PC_ASSIGN.match(line) or line.startswith("return"))
-           for line in body) or sum(1 for line in lines if _NEXT_LINE in line) != 1:
-        return ins
-    targets = set()
-    for i, line in enumerate(body):
-        if line.lstrip().startswith("return"):
-            assigned = _pc_before(body, i)
-            if assigned == "wz":                 # JP cc,nn / CALL cc,nn: WZ = nn before
-                literal = [re.fullmatch(r"wz = (\d+)", line) for line in body[:i]]
-                literal = [x for x in literal if x is not None]
-                assigned = literal[-1][1] if literal else None
-                if assigned is None:
-                    continue
-            if assigned is None:
-                targets.add(ins.term_base)       # PC left on the instruction (a repeat)
-            elif assigned.isdigit():
-                targets.add(int(assigned))
+    assert lines[-2].startswith(_NEXT_LINE), ins.text
     ins.kind = "branch"
     ins.tstates = tstates
     ins.next = int(lines[-2][len(_NEXT_LINE):])
-    ins.flow = "\n".join(body)
-    ins.targets = targets
+    ins.flow = "\n".join(lines[:-2])
+    if control == isa.FLOW_REPEAT:
+        ins.targets = {ins.term_base}        # PC left on the instruction
+    elif control != isa.FLOW_RETURN_CONDITIONAL:
+        ins.targets = {ins.target}
     return ins
+
+
+def _literal_target(memory, addr: int) -> int:
+    """The target the bytes of the jump or call at ``addr`` give (nn, e, RST's p)."""
+    decoded = isa.decode(memory, addr)
+    fields = decoded.fields
+    if "nn" in fields:
+        return fields["nn"]
+    if "e" in fields:
+        return fields["e"]
+    return int(decoded.encoding.operands[0][1:].rstrip("H"), 16)     # RST p: "#38H"
 
 
 # ---------------------------------------------------------------------------
@@ -463,7 +515,7 @@ _COUNTED_LAST = {(): ("DJNZ e",)}
 _NZ_BRANCHES = ("JR NZ,e", "JP NZ,nn")
 
 
-def _loop_summary(start: int, instrs: list[Instruction], pre_total: int) -> list[str]:
+def _loop_summary(start: int, instrs: list[Instruction], pre_total: int, options: BlockOptions) -> list[str]:
     """The source that fast-forwards a counted loop, or [] if the block is not one.
 
     A block that is one of the idioms of _COUNTED_BODIES (the delay loop
@@ -478,7 +530,7 @@ def _loop_summary(start: int, instrs: list[Instruction], pre_total: int) -> list
     code below then runs that last pass as it always does, so the run ends,
     and the flags, Q and WZ are left, exactly as without this
     (tests/z80/test_blocks.py runs both against the closure engine)."""
-    if not SUMMARISE_LOOPS:
+    if not options.on("summarise_loops"):
         return []
     last = instrs[-1]
     body = tuple(ins.mnemonic for ins in instrs[:-1])
@@ -716,45 +768,30 @@ class Block(list):
 
 def _taken_return(ins: Instruction):
     """A branch's single nested ``return`` (its taken path) in ``ins.flow``:
-    (line index, where it goes: a literal PC, or "ret" for RET cc), or None."""
+    (line index, where it goes: a literal PC, or "ret" for an unprefixed
+    RET cc), or None (a repeat: its taken path stays on itself)."""
     lines = ins.flow.split("\n")
     nested = [i for i, line in enumerate(lines) if line.startswith(" ") and _RETURN.fullmatch(line)]
     if len(nested) != 1:
         return None
-    i = nested[0]
-    assigned = _pc_before(lines, i)
-    if assigned == "wz":
-        literal = [re.fullmatch(r"wz = (\d+)", line) for line in lines[:i]]
-        literal = [x for x in literal if x is not None]
-        assigned = literal[-1][1] if literal else None
-    if assigned is None:
-        return None
-    if assigned.isdigit():
-        return i, int(assigned)
-    if assigned == "v" and ins.mnemonic.startswith("RET "):
-        return i, "ret"
+    if ins.control in isa.LITERAL_TARGET_FLOWS:
+        return nested[0], ins.target
+    if ins.control == isa.FLOW_RETURN_CONDITIONAL and ins.mnemonic:
+        return nested[0], "ret"
     return None
 
 
 def _return_address(ins: Instruction) -> int | None:
-    """The return address a CALL nn / CALL cc,nn / RST p pushes (unprefixed:
-    the instruction after it)."""
-    if ins.mnemonic.startswith("CALL"):
-        return (ins.addr + 3) & 0xFFFF
-    if ins.mnemonic.startswith("RST"):
-        return (ins.addr + 1) & 0xFFFF
-    return None
+    """The return address an unprefixed CALL nn / CALL cc,nn / RST p pushes
+    (the instruction after it)."""
+    return ins.return_address
 
 
 def _ret_tstates(ins: Instruction) -> int | None:
     """RET's T-states, if it is the plain RET this block can follow."""
-    if ins.mnemonic != "RET" or ins.kind != "end" or len(ins.frags) != 1:
+    if ins.control != isa.FLOW_RETURN or not ins.mnemonic or ins.kind != "end":
         return None
-    lines = ins.frags[-1][0].split("\n")
-    if len(lines) < 2 or lines[-2] != "pc = wz = v" or sum(1 for x in lines if "return" in x) != 1:
-        return None
-    m = _RETURN.fullmatch(lines[-1])
-    return int(m[2]) if m and not m[1] else None
+    return ins.ret_tstates
 
 
 def _taken_tstates(ins: Instruction) -> int:
@@ -808,9 +845,16 @@ def _signature(steps: list[Step]) -> tuple:
                  for s in steps)
 
 
-def block_source(start: int, instrs, loop_allowed: bool) -> str:
+def block_source(start: int, instrs, loop_allowed: bool, options: BlockOptions = DEFAULT_OPTIONS) -> str:
     """The Python source of ``def blk():`` running ``instrs`` from ``start``
-    (a Block from block_instructions, or a plain list: one straight path)."""
+    (a Block from block_instructions, or a plain list: one straight path):
+    block_ir written out."""
+    return ir.unparse(block_ir(start, instrs, loop_allowed, options))
+
+
+def block_ir(start: int, instrs, loop_allowed: bool, options: BlockOptions = DEFAULT_OPTIONS) -> list:
+    """The body of ``def blk():`` as IR statements (emu/z80/ir.py), through
+    the IR passes that ``options`` turns on."""
     tree = getattr(instrs, "tree", None)
     if tree is None:
         tree = [Step(ins) for ins in instrs]
@@ -824,11 +868,11 @@ def block_source(start: int, instrs, loop_allowed: bool) -> str:
     ind = ""
     if loop:
         if not _forks(tree):
-            out += _loop_summary(start, [s.ins for s in tree], pre_max)
+            out += _loop_summary(start, [s.ins for s in tree], pre_max, options)
         out.append("while True:")
         ind = "    "
-    _emit_path(out, tree, ind, 0, 0, 0, start, loop, pre_max)
-    return _post_passes("\n".join(line for line in out if line is not None))
+    _emit_path(out, tree, ind, 0, 0, 0, start, loop, pre_max, options)
+    return _post_passes("\n".join(line for line in out if line is not None), options)
 
 
 def _arm_lines(out: list, here: str) -> int:
@@ -917,7 +961,7 @@ def _back_edge(indent: str, start: int, tstates: int, count: int, prefixes: int,
 
 
 def _emit_path(out: list, steps: list[Step], ind: str, offset: int, k0: int, prefixes: int,
-               start: int, loop: bool, pre_max: int) -> None:
+               start: int, loop: bool, pre_max: int, options: BlockOptions) -> None:
     """One path of the tree from T-state ``offset`` and instruction ``k0``
     of the pass, with ``prefixes`` prefix M1s not yet added to r_extra."""
     ranges = []         # each non-final instruction's lines in out (_drop_dead_stores)
@@ -949,7 +993,7 @@ def _emit_path(out: list, steps: list[Step], ind: str, offset: int, k0: int, pre
 
             def follow(here, to, step=step, k=k, prefixes=prefixes):
                 if step.taken:
-                    _emit_path(out, step.taken, here, to, k + 1, prefixes, start, loop, pre_max)
+                    _emit_path(out, step.taken, here, to, k + 1, prefixes, start, loop, pre_max, options)
                 else:
                     out.extend(_back_edge(here, start, to, k + 1, prefixes, loop, pre_max))
         else:
@@ -971,8 +1015,9 @@ def _emit_path(out: list, steps: list[Step], ind: str, offset: int, k0: int, pre
             out += _exit(inner + "    ", ins.next, offset, k + 1, prefixes)
         if not last:
             ranges.append((begin, len(out), forked))
-    if DROP_DEAD_STORES:
+    if options.on("q_marker"):
         _drop_unseen_q(out, ranges, ind)
+    if options.on("dead_stores"):
         # again while it drops more: a store is dead only once the next
         # writer's own read of the name has gone (XOR sets F, RRCA's F
         # store reads it, POP AF overwrites both)
@@ -1047,465 +1092,51 @@ def _emit_final(out: list, last: Instruction, ind: str, pre_total: int, n: int, 
 
 
 # ---------------------------------------------------------------------------
-# Passes over a block's statements, after the paths are written out
+# Passes over the block IR, after the paths are written out
 # ---------------------------------------------------------------------------
 #
 # block_source writes each path's instructions out as the templates give
-# them; three passes then rewrite the whole block, each along the paths of
-# its tree (a nested body is a fork's arm or a rare branch such as a write
-# off the direct path):
-#   _virtual_sp   SP as the cell plus an offset known on the path,
-#   _known_pairs  register pairs set to literals folded, EA not recomputed,
-#   _sink_wz      WZ stored only where it can be seen.
-# They share one parse of the source into statements (_statements).
+# them; the block is then parsed once into statement objects (emu/z80/ir.py)
+# and three passes rewrite it, each a function from that form to that form
+# in a module of its own (emu/z80/passes/), along the paths of its tree (a
+# nested body is a fork's arm or a rare branch such as a write off the
+# direct path):
+#   virtual_sp   SP as the cell plus an offset known on the path,
+#   known_pairs  register pairs set to literals folded, EA not recomputed,
+#   sink_wz      WZ stored only where it can be seen.
+# The block is compiled from the IR's ast (block_source writes it out as text).
 
-#: SP kept as the SP cell plus an offset known at compile time along each
-#: path, written back only where something can see it (_virtual_sp).
-VIRTUAL_SP = True
-#: Pairs whose registers a path set to literals folded into one literal, and
-#: an effective address the path already holds not computed again (_known_pairs).
-KNOWN_PAIRS = True
-#: A store to WZ moved down its path to where WZ can be seen: before an
-#: exit, a read, or a change to what its value is made of; gone where
-#: the path sets WZ again first (_sink_wz).
-SINK_WZ = True
-
-_EXIT_STATEMENT = re.compile(r"(?:return\b.*|continue)")
-_INLINE_COMPOUND = re.compile(r"(?P<head>(?:if|elif|else|while)\b[^:]*:) (?P<body>.+)")
-_ASSIGNED_ANYWHERE = re.compile(r"(?<![\w.\]])([A-Za-z_]\w*(?:, [A-Za-z_]\w*)*) (?:[-+&|^]|<<|>>)?=(?!=)")
-_PLAIN_ASSIGNMENT = re.compile(r"(?P<targets>(?:[A-Za-z_]\w*(?:, [A-Za-z_]\w*)* = )+)(?P<value>[^=]+|.*\S)")
+_IR_PASSES = (("virtual_sp", virtual_sp.run), ("known_pairs", known_pairs.run), ("sink_wz", sink_wz.run))
 
 
-def _assigned(text: str) -> set:
-    """Every name ``text`` assigns (augmented assignments too)."""
-    names = set()
-    for m in _ASSIGNED_ANYWHERE.finditer(text):
-        names.update(m[1].split(", "))
-    return names
-
-
-class _Statement:
-    """A statement of block source: ``head`` and, for a compound one, its
-    ``body`` (a one-line ``if x: y`` has a body of one, ``inline``).  Its
-    summaries (the names it assigns, whether it calls out or names WZ) are
-    worked out once, when first asked."""
-
-    __slots__ = ("indent", "head", "body", "inline", "_assigned", "_found")
-
-    def __init__(self, indent: str, head: str, body=None, inline: bool = False):
-        self.indent, self.head, self.body, self.inline = indent, head, body, inline
-        self._assigned = None
-        self._found = {}
-
-    def lines(self, out: list | None = None) -> list[str]:
-        out = [] if out is None else out
-        if self.body is None:
-            out.append(self.indent + self.head)
-        elif self.inline:
-            out.append(self.indent + self.head + " " + self.body[0].head)
-        else:
-            out.append(self.indent + self.head)
-            for statement in self.body:
-                statement.lines(out)
-        return out
-
-    def contains(self, pattern: re.Pattern) -> bool:
-        """Whether ``pattern`` is found in it anywhere (its head or any nested statement)."""
-        found = self._found.get(pattern)
-        if found is None:
-            found = self._found[pattern] = (pattern.search(self.head) is not None or any(
-                statement.contains(pattern) for statement in self.body or ()))
-        return found
-
-    @property
-    def calls_out(self) -> bool:
-        return self.contains(_CALLOUT)
-
-    @property
-    def mentions_wz(self) -> bool:
-        return self.contains(_WZ_MENTION)
-
-    @property
-    def assigned(self) -> set:
-        if self._assigned is None:
-            names = _assigned(self.head) if self.body is None else set()
-            for statement in self.body or ():
-                names |= statement.assigned
-            self._assigned = names
-        return self._assigned
-
-
-def _statements(lines: list[str], begin: int, end: int) -> list[_Statement]:
-    out = []
-    i = begin
-    while i < end:
-        line = lines[i]
-        text = line.lstrip()
-        depth = len(line) - len(text)
-        j = i + 1
-        while j < end and len(lines[j]) - len(lines[j].lstrip()) > depth:
-            j += 1
-        if j > i + 1:
-            out.append(_Statement(line[:depth], text, _statements(lines, i + 1, j)))
-        else:
-            inline = _INLINE_COMPOUND.fullmatch(text) if text[:2] in ("if", "el", "wh") else None
-            if inline:
-                out.append(_Statement(line[:depth], inline["head"],
-                                      [_Statement(line[:depth] + "    ", inline["body"])], inline=True))
-            else:
-                out.append(_Statement(line[:depth], text))
-        i = j
-    return out
-
-
-def _post_passes(source: str) -> str:
-    """``source`` through the passes that are on."""
-    if not (VIRTUAL_SP or KNOWN_PAIRS or SINK_WZ):
-        return source
-    lines = source.split("\n")
-    body = _statements(lines, 0, len(lines))
-    if VIRTUAL_SP:
-        try:
-            body = _virtual_sp(body, 0)[0]
-        except _NoVirtualSp:
-            pass
-    if KNOWN_PAIRS:
-        body = _known_pairs(body, _Facts())
-    if SINK_WZ:
-        _sink_wz(body)
-    out: list[str] = []
-    for statement in body:
-        statement.lines(out)
-    return "\n".join(out)
-
-
-# SP as the cell plus an offset --------------------------------------------
-
-_SP_STEP = re.compile(r"sp = \(sp (?P<op>[+-]) (?P<n>\d+)\) & 0xFFFF")
-_SP_ASSIGNED = re.compile(r"^(?:[A-Za-z_]\w* = )*sp = ")
-_SP_SUB_MASKED = re.compile(r"\[\(sp (?P<op>[+-]) (?P<n>\d+)\) & 0xFFFF\]")
-_SP_SUB_PLAIN = re.compile(r"\[sp (?P<op>[+-]) (?P<n>\d+)\]")
-_SP_SUB = re.compile(r"\[sp\]")
-_SP_MASKED = re.compile(r"\(sp (?P<op>[+-]) (?P<n>\d+)\) & 0xFFFF")
-_SP_BARE = re.compile(r"(?<![\w.])sp(?!\w)")
-
-
-def _sp_plus(j: int, name: str = "SP_") -> str:
-    """``name + j`` as source (``name`` alone for 0)."""
-    return name if j == 0 else f"{name} + {j}" if j > 0 else f"{name} - {-j}"
-
-
-def _sp_index(j: int) -> str:
-    """The subscript for memory at SP + j where the SP cell is in 0..FFFFH
-    and j is a small offset: a negative index wraps as the address does
-    (the 64K arrays index from the end), so only j > 0 needs the mask."""
-    return _sp_plus(j) if j <= 0 else f"({_sp_plus(j)}) & 0xFFFF"
-
-
-def _sp_at(text: str, k: int) -> str:
-    """``text`` reading SP where SP is the cell plus ``k``."""
-    if k == 0 or "sp" not in text:
-        return text
-
-    def signed(m) -> int:
-        return k + (int(m["n"]) if m["op"] == "+" else -int(m["n"]))
-    text = _SP_SUB_MASKED.sub(lambda m: f"[{_sp_index(signed(m))}]", text)
-    text = _SP_SUB_PLAIN.sub(lambda m: f"[{_sp_index(signed(m))}]", text)
-    text = _SP_SUB.sub(f"[{_sp_index(k)}]", text)
-    text = _SP_MASKED.sub(lambda m: "SP_" if signed(m) == 0 else f"({_sp_plus(signed(m))}) & 0xFFFF", text)
-    text = _SP_BARE.sub(f"(({_sp_plus(k)}) & 0xFFFF)", text)
-    return text.replace("SP_", "sp")
-
-
-def _sp_write_back(indent: str, k: int) -> _Statement:
-    return _Statement(indent, f"sp = ({_sp_plus(k, 'sp')}) & 0xFFFF")
-
-
-class _NoVirtualSp(Exception):
-    """A block whose SP use _virtual_sp does not follow: kept as it was."""
-
-
-def _virtual_sp(body: list[_Statement], k: int):
-    """The block with SP held as the cell plus a per-path compile-time
-    offset: ``sp = (sp - 2) & 0xFFFF`` of a PUSH or CALL and ``+ 2`` of a
-    POP or RET change the offset instead of the cell, and SP reads use it
-    (``memory[sp - 3]``).  The cell is brought up to date (written back)
-    before every exit, every pass's ``continue``, and every statement that
-    calls out of the CPU, so the bus, devices and the debugger always see
-    the true SP; a nested body that falls through with another offset
-    writes the difference back at its end.  Exact as the plain form: the
-    cell stays in 0..FFFFH, so an index SP + j with j < 0 wraps as the
-    address does (the 64K arrays count from the end), and j > 0 keeps its
-    mask.  ``body`` is one level with SP = cell + ``k`` on entry: (new
-    statements, the offset at its end, whether it ends in an exit)."""
-    out: list[_Statement] = []
-    ends = False
-    for statement in body:
-        indent, text = statement.indent, statement.head
-        ends = False
-        if statement.body is not None and not statement.inline:     # compound
-            if text.startswith("while") and k:
-                out.append(_sp_write_back(indent, k))
-                k = 0
-            inner, k_inner, inner_ends = _virtual_sp(statement.body, k)
-            if not inner_ends and k_inner != k:
-                inner.append(_sp_write_back(statement.body[0].indent, k_inner - k))
-            out.append(_Statement(indent, _sp_at(text, k), inner))
-            continue
-        if statement.inline:                    # a one-line compound statement: reads only
-            inner_text = statement.body[0].head
-            if (_SP_ASSIGNED.match(inner_text) or _EXIT_STATEMENT.fullmatch(inner_text)
-                    or _SP_STEP.fullmatch(inner_text)):
-                raise _NoVirtualSp(text)
-            if k and _CALLOUT.search(inner_text):
-                # the call needs the true SP: the body on lines of its own
-                inner_indent = indent + "    "
-                out.append(_Statement(indent, _sp_at(text, k), [
-                    _sp_write_back(inner_indent, k), _Statement(inner_indent, inner_text),
-                    _sp_write_back(inner_indent, -k)]))
-            else:
-                out.append(_Statement(indent, _sp_at(text, k),
-                                      [_Statement(statement.body[0].indent, _sp_at(inner_text, k))], inline=True))
-            continue
-        if _EXIT_STATEMENT.fullmatch(text):
-            if k:
-                out.append(_sp_write_back(indent, k))
-            out.append(statement)
-            ends = True
-            continue
-        step = _SP_STEP.fullmatch(text)
-        if step:
-            k += int(step["n"]) if step["op"] == "+" else -int(step["n"])
-            continue
-        if k and _CALLOUT.search(text):
-            out.append(_sp_write_back(indent, k))
-            k = 0
-        assigned = _SP_ASSIGNED.match(text)
-        if assigned:
-            out.append(_Statement(indent, text[:assigned.end()] + _sp_at(text[assigned.end():], k)))
-            k = 0
-            continue
-        out.append(_Statement(indent, _sp_at(text, k)) if k else statement)
-    return out, k, ends
-
-
-# Register pairs known along a path ----------------------------------------
-
-_PAIR_OF = {"b": "c", "d": "e", "h": "l"}
-_PAIR_TEXT = re.compile(r"(?P<hi>[bdh]) << 8 \| (?P<lo>[cel])")
-_PAIR_PAREN = re.compile(r"\((?P<hi>[bdh]) << 8 \| (?P<lo>[cel])\)")
-_COMPOUND = re.compile(r"(?:if|elif|else|while)\b")
-_LITERAL = re.compile(r"\d+")
-_REGISTERS = frozenset("abcdehl")
-
-
-class _Facts:
-    """What a path knows at a statement: registers holding literals, and
-    the text of the value EA holds (while neither EA nor a name in it is
-    assigned)."""
-
-    __slots__ = ("known", "ea")
-
-    def __init__(self, known=None, ea=None):
-        self.known = dict(known or {})
-        self.ea = ea
-
-    def copy(self) -> "_Facts":
-        return _Facts(self.known, self.ea)
-
-    def forget(self, names) -> None:
-        for name in names:
-            self.known.pop(name, None)
-            if self.ea is not None and (name == "ea" or _word(name).search(self.ea)):
-                self.ea = None
-
-    def fold(self, text: str, whole: bool = False) -> str:
-        if not self.known or "<< 8 |" not in text:
-            return text
-
-        def value(m):
-            hi, lo = m["hi"], m["lo"]
-            if _PAIR_OF[hi] == lo and hi in self.known and lo in self.known:
-                return str(self.known[hi] << 8 | self.known[lo])
-            return m[0]
-        return (_PAIR_TEXT if whole else _PAIR_PAREN).sub(value, text)
-
-
-def _known_pairs(body: list[_Statement], facts: _Facts) -> list[_Statement]:
-    """The block with ``(h << 8 | l)`` (BC, DE too; also ``h << 8 | l`` as a
-    whole assigned value) replaced by its value where the path set both
-    registers to literals before (LD HL,nn; LD H,n; EX DE,HL carries them),
-    and a statement ``ea = v`` dropped where EA already holds v on the path.
-    A fact is forgotten at every assignment to its names, at any depth of
-    a nested statement; nothing is known at the top of a loop; every fact
-    is forgotten at a call out of the CPU (nothing there writes a register,
-    but nothing needs to be trusted)."""
-    out: list[_Statement] = []
-    facts = facts.copy()
-    for statement in body:
-        indent, text = statement.indent, statement.head
-        if statement.body is not None:          # compound, or one line of it
-            if statement.inline:
-                if statement.calls_out:
-                    out.append(statement)
-                    facts = _Facts()
-                    continue
-                inner = statement.body[0]
-                out.append(_Statement(indent, facts.fold(text), [_Statement(inner.indent, facts.fold(inner.head))],
-                                      inline=True))
-            else:
-                if _CALLOUT.search(text):
-                    facts = _Facts()
-                inner_facts = _Facts() if text.startswith("while") else facts
-                out.append(_Statement(indent, facts.fold(text), _known_pairs(statement.body, inner_facts)))
-                if statement.calls_out:
-                    facts = _Facts()
-            facts.forget(statement.assigned)
-            continue
-        if _CALLOUT.search(text):
-            out.append(statement)
-            facts = _Facts()
-            continue
-        m = _PLAIN_ASSIGNMENT.fullmatch(text)
-        if m is None:
-            out.append(_Statement(indent, facts.fold(text)))
-            facts.forget(statement.assigned)
-            continue
-        targets = m["targets"].split(" = ")[:-1]
-        value = facts.fold(m["value"], whole=_PAIR_TEXT.fullmatch(m["value"]) is not None)
-        if targets == ["ea"] and facts.ea == value:
-            continue                            # EA holds it already
-        out.append(_Statement(indent, " = ".join(targets) + " = " + value))
-        before = dict(facts.known)
-        facts.forget(statement.assigned)
-        names = [t.split(", ") for t in targets]
-        values = value.split(", ")
-        if len(names) == 1 and len(names[0]) == len(values) > 1:
-            # d, e, h, l = h, l, d, e (EX DE,HL): what is known goes along
-            for name, v in zip(names[0], values):
-                v = v.strip()
-                literal = before.get(v) if v in _REGISTERS else int(v) if _LITERAL.fullmatch(v) else None
-                if name in _REGISTERS and literal is not None:
-                    facts.known[name] = literal
-        elif _LITERAL.fullmatch(value):
-            for group in names:
-                if len(group) == 1 and group[0] in _REGISTERS:
-                    facts.known[group[0]] = int(value)
-        if targets == ["ea"] and (_LITERAL.fullmatch(value) or _PAIR_TEXT.fullmatch(value)):
-            facts.ea = value
-    return out
-
-
-# WZ stored only where it can be seen --------------------------------------
-
-_WZ_STORE = re.compile(r"wz = (?P<value>[^=]+)")
-_WZ_MENTION = _MENTIONS["wz"]
-_CHAIN_MEMBER = re.compile(r"(?:elif\b|else\b)")
-
-
-def _ends_in_exit(body: list[_Statement]) -> bool:
-    return bool(body) and body[-1].body is None and _EXIT_STATEMENT.fullmatch(body[-1].head) is not None
-
-
-def _sink_wz(body: list[_Statement]) -> None:
-    """Each ``wz = v`` (v reading no WZ) moved down its path to just before
-    the first statement that can see WZ or change v: an exit (return,
-    continue), a read of WZ, an assignment to a name in v, a loop, or a
-    statement whose nested body does one of these where it is not sure to
-    leave the block.  A nested body that may be left is entered (the store
-    goes before each of its exits), and a path that sets WZ again first
-    drops it.  So the common path of a block stores WZ once, at the last
-    writer, and the rare exits (a write to code, a call out) each store
-    what WZ was there."""
-    i = 0
-    while i < len(body):
-        statement = body[i]
-        if statement.body is not None and not statement.inline:
-            _sink_wz(statement.body)
-        elif statement.body is None:
-            m = _WZ_STORE.fullmatch(statement.head)
-            if m and not _WZ_MENTION.search(m["value"]):
-                del body[i]
-                placed = _sink(body, i, statement, set(_NAME.findall(m["value"])), nested=False)
-                if placed is not None and placed <= i:
-                    i = placed + 1          # it went back where it was: go on after it
-                continue
-        i += 1
-
-
-def _sink(body: list[_Statement], i: int, store: _Statement, names: set, nested: bool):
-    """Place ``store`` on every continuation of body[i:]; the index it went
-    in at in this body (None: placed deeper, dropped, or past the end of a
-    nested body, whose parent goes on)."""
-    def put(at: int) -> int:
-        body.insert(at, _Statement(body[at].indent, store.head))
-        return at
-
-    def touches(statement: _Statement) -> bool:
-        return statement.mentions_wz or bool(statement.assigned & names)
-    while i < len(body):
-        statement = body[i]
-        if statement.body is None:
-            text = statement.head
-            if _EXIT_STATEMENT.fullmatch(text):
-                return put(i)
-            m = _PLAIN_ASSIGNMENT.fullmatch(text)
-            if (m and "wz" in m["targets"].split(" = ")[:-1] and not _WZ_MENTION.search(m["value"])
-                    and not statement.assigned & names - {"wz"}):
-                return None                 # WZ set again first: the store was dead here
-            if touches(statement):
-                return put(i)
-            i += 1
-            continue
-        # a compound statement with its elif/else members
-        j = i + 1
-        if statement.head.startswith("if"):
-            while j < len(body) and body[j].body is not None and _CHAIN_MEMBER.match(body[j].head):
-                j += 1
-        chain = body[i:j]
-        if statement.head.startswith("while") or any(
-                _WZ_MENTION.search(member.head)
-                or (member.inline and (touches(member) or _EXIT_STATEMENT.fullmatch(member.body[0].head)))
-                or (not member.inline and touches(member) and not _ends_in_exit(member.body))
-                for member in chain):
-            return put(i)
-        for member in chain:
-            if not member.inline:
-                _sink(member.body, 0, store, names, nested=True)
-        i = j
-    if nested:
-        return None
-    body.append(_Statement(store.indent, store.head))
-    return len(body) - 1
+def _post_passes(source: str, options: BlockOptions) -> list:
+    """``source`` as IR, through the IR passes that are on."""
+    body = ir.parse(source)
+    for name, run in _IR_PASSES:
+        if options.on(name):
+            body = run(body)
+    return body
 
 
 # Every closure cell of the core a block may use.
-_BLOCK_CELLS = frozenset(_cpu._CELLS) | {
+_BLOCK_CELLS = frozenset(_handlers._CELLS) | {
     "memory", "bus_read", "bus_write", "io_read", "io_write", "code_map", "invalidate", "run_singles",
     "direct", "direct2", "write_slow",
 }
-_NAME = re.compile(r"\b[A-Za-z_]\w*\b")
 
 _code_objects: dict[tuple, types.CodeType] = {}
 
 
-def _compile_block(start: int, instrs: list[Instruction], loop_allowed: bool, key: tuple) -> types.CodeType:
+def _compile_block(start: int, instrs: list[Instruction], loop_allowed: bool, key: tuple,
+                   options: BlockOptions) -> types.CodeType:
     code = _code_objects.get(key)
     if code is not None:
         return code
-    body = block_source(start, instrs, loop_allowed)
-    names = sorted(_BLOCK_CELLS & set(_NAME.findall(body)))
-    lines = ["def factory():"]
-    if names:
-        lines.append("    " + " = ".join(names) + " = None")
-    lines.append("    def blk():")
-    if names:
-        lines.append("        nonlocal " + ", ".join(names))
-    lines += ["        " + line for line in body.split("\n")]
-    lines.append("    return blk")
-    module = compile("\n".join(lines), f"<Z-80 block {start:04X}>", "exec")
-    factory = next(c for c in module.co_consts if isinstance(c, types.CodeType))
-    code = next(c for c in factory.co_consts if isinstance(c, types.CodeType))
+    body = block_ir(start, instrs, loop_allowed, options)
+    used = set()
+    for statement in body:
+        used |= statement.loads | statement.stores
+    code = ir.compile_function(body, "blk", sorted(_BLOCK_CELLS & used), f"<Z-80 block {start:04X}>")
     if len(_code_objects) >= MAX_CODE_OBJECTS:
         del _code_objects[next(iter(_code_objects))]
     _code_objects[key] = code
@@ -1513,25 +1144,27 @@ def _compile_block(start: int, instrs: list[Instruction], loop_allowed: bool, ke
 
 
 def block_instructions(memory, pc: int, volatile=lambda ins: False,
-                       read_hooks: bool = True) -> Block:
+                       read_hooks: bool = True, options: BlockOptions = DEFAULT_OPTIONS) -> Block:
     """The block starting at ``pc``, as a tree of paths (Block.tree).
 
     A path follows the code through jumps and calls to literal targets, and
     past conditional branches: where the branch is taken, the path forks
     (its taken arm is followed as a nested path, the tail both arms share
-    duplicated) while the tree has room (MAX_TREE_INSTRUCTIONS, MAX_FORKS on
-    a path), else the taken path is a side exit.  RET, and RET cc taken,
+    duplicated) while the tree has room (``options``: max_tree_instructions,
+    max_forks on a path), else the taken path is a side exit.  RET, and RET cc taken,
     go on at the return address a CALL earlier on the path pushed (guarded
     at run time: see Step).  A path ends at an instruction that ends blocks,
     a branch back to ``pc`` (the block then loops), an address already on
     the path, a volatile instruction (not included), or
-    MAX_BLOCK_INSTRUCTIONS on the path."""
+    max_block_instructions on the path."""
     block = Block()
-    budget = [MAX_TREE_INSTRUCTIONS]
+    budget = [options.max_tree_instructions]
+    max_length, max_forks = options.max_block_instructions, options.max_forks
+    max_unrolls = options.max_unrolls if options.on("unroll_loops") else 0
 
     def path(addr: int, on_path: set, forks: int, rets: tuple, length: int, unrolls: int = 0) -> list[Step]:
         steps: list[Step] = []
-        while length < MAX_BLOCK_INSTRUCTIONS and budget[0] > 0:
+        while length < max_length and budget[0] > 0:
             ins = decode(memory, addr, read_hooks)
             if volatile(ins):
                 break
@@ -1549,7 +1182,7 @@ def block_instructions(memory, pc: int, volatile=lambda ins: False,
                     step.ret_to = to
                     step.back = True       # back to the block's start: it loops
                     break
-                if to in on_path or length >= MAX_BLOCK_INSTRUCTIONS or budget[0] <= 0:
+                if to in on_path or length >= max_length or budget[0] <= 0:
                     break
                 step.ret_to = to
                 rets = rets[:-1]
@@ -1559,7 +1192,7 @@ def block_instructions(memory, pc: int, volatile=lambda ins: False,
                 break                  # the back edge of a loop: last, so the block loops
             if ins.kind == "branch" and pc in ins.targets:
                 break
-            if (ins.kind == "branch" and forks < MAX_FORKS and budget[0] > 1
+            if (ins.kind == "branch" and forks < max_forks and budget[0] > 1
                     and (ins.next not in on_path or ins.next == pc)):
                 taken = _taken_return(ins)
                 to = None
@@ -1569,7 +1202,7 @@ def block_instructions(memory, pc: int, volatile=lambda ins: False,
                         to = rets[-1]
                 elif taken is not None and taken[1] not in on_path:
                     to = taken[1]
-                elif taken is not None and taken[1] != pc and unrolls < MAX_UNROLLS:
+                elif taken is not None and taken[1] != pc and unrolls < max_unrolls:
                     to = taken[1]           # an inner loop: its next pass, on a path of its own
                     unrolled = True
                 if to is not None:
@@ -1625,6 +1258,7 @@ class BlockCache:
         self.owners: dict[int, set] = {}
         self.memory = None
         self.read_hooks = True      # compiled for a bus with a hooked read range (check_bus)
+        self.options = DEFAULT_OPTIONS  # how blocks are built (build() sets it); in the code key
         # statistics (Z80.block_stats())
         self.compiled = 0
         self.compile_seconds = 0.0
@@ -1642,7 +1276,7 @@ class BlockCache:
 
     def compile_block(self, pc: int):
         memory = self.cells["memory"].cell_contents
-        instrs = block_instructions(memory, pc, self._volatile, self.read_hooks)
+        instrs = block_instructions(memory, pc, self._volatile, self.read_hooks, self.options)
         if not instrs:
             self.blocks[pc] = self.interp_one
             return self.interp_one
@@ -1663,9 +1297,9 @@ class BlockCache:
         addrs = [x for ins in instrs for x in ins.addrs]
         loop_allowed = kind == 0
         tree = getattr(instrs, "tree", None)
-        key = (start, loop_allowed, SUMMARISE_LOOPS, DROP_DEAD_STORES, self.read_hooks,
+        key = (start, loop_allowed, self.options, self.read_hooks,
                None if tree is None else _signature(tree), bytes(memory[x] for x in addrs))
-        code = _compile_block(start, instrs, loop_allowed, key)
+        code = _compile_block(start, instrs, loop_allowed, key, self.options)
         cells = self.cells
         fn = types.FunctionType(code, _block_globals, code.co_name, None,
                                 tuple(cells[name] for name in code.co_freevars))
@@ -1754,7 +1388,6 @@ class BlockCache:
             direct[lo:hi] = b"\x01" * (hi - lo)
         for x in self.owners:
             direct[x] = 0
-        import numpy
         pairs = numpy.frombuffer(direct, numpy.uint8)
         self.direct2[:0xFFFF] = (pairs[:0xFFFF] & pairs[1:0x10000]).tobytes()
         self.direct2[0xFFFF] = 0
@@ -1779,7 +1412,6 @@ class BlockCache:
             return
         if not self.live:
             return
-        import numpy
         changed = numpy.flatnonzero(
             (numpy.frombuffer(memory, numpy.uint8) != numpy.frombuffer(self.shadow, numpy.uint8))
             & (numpy.frombuffer(self.code_map, numpy.uint8) != 0))
@@ -1813,9 +1445,10 @@ class BlockCache:
 
 
 # ---------------------------------------------------------------------------
-# The block engine's core: the closure core with checked writes, whose run()
-# and step() (cpu._CORE_TAIL's, one instruction-boundary logic for both
-# engines) dispatch blocks through _TAIL_SLOTS; _BLOCK_CORE goes before run().
+# The block engine's core: the closure core with checked writes, in the
+# core's frame (emu/z80/core.py: run() and step(), one instruction-boundary
+# logic for both engines), whose slots _TAIL_SLOTS fills: _BLOCK_CORE (the
+# cache and its helpers) before run(), block dispatch inside run and step.
 # ---------------------------------------------------------------------------
 
 _BLOCK_CORE = '''
@@ -1863,10 +1496,19 @@ _BLOCK_CORE = '''
 
 '''
 
-# The block engine's parts of the core tail's run() and step() (the
-# instruction-boundary logic around them is the closure engine's, written
-# once in cpu._CORE_TAIL; cpu._TAIL_SLOTS are the closure engine's parts).
+# Where the cells of the core a block may use are bound to the cache.
+_CELL_HOLDER = "def cell_holder():\n    nonlocal {names}\n\n" \
+    "cache.bind(dict(zip(cell_holder.__code__.co_freevars, cell_holder.__closure__)),\n" \
+    "           block_miss, single_miss, interp_one)\n"
+
+# The block engine's slots of the core's frame (emu/z80/core.py: run() and
+# step(), the instruction-boundary logic, are written once there; the
+# closure engine's slots are handlers._TAIL_SLOTS).
 _TAIL_SLOTS = {
+    "engine parts": textwrap.dedent(_BLOCK_CORE).strip("\n") + "\n\n"
+                    + _CELL_HOLDER.format(names=", ".join(sorted(_BLOCK_CELLS))),
+    "bus refreshed": "cache.set_window(write_floor, write_ceiling)",
+    "results": '"block_stats": cache.stats, "release": cache.release, "block_cache": cache,',
     "run entry": ("cache.check_bus()\ncache.sync(memory)\n"
                   "if not blocks:\n    blocks[:] = [block_miss] * 0x10000"),
     # a block runs only if it fits before stop (else run_singles): see BlockCache
@@ -1875,51 +1517,47 @@ _TAIL_SLOTS = {
     "step one instruction": "cache.fresh_single(memory, pc)\nsingle(pc, single_miss)()",
 }
 
-_CELL_HOLDER = "    def cell_holder():\n        nonlocal {names}\n\n" \
-    "    cache.bind(dict(zip(cell_holder.__code__.co_freevars, cell_holder.__closure__)),\n" \
-    "               block_miss, single_miss, interp_one)\n"
-
 
 def _generate() -> str:
     defs = []
     for (table, opcode), (mnemonic, body, params) in _TEMPLATES.items():
         name = f"{table}_{opcode:02X}"
         code = expand_checked(body)
-        cells = [cell for cell, pattern in _cpu._CELL_RES if pattern.search(code)]
+        cells = [cell for cell, pattern in _handlers._CELL_RES if pattern.search(code)]
         lines = [f"    def {name}({params}):", f"        # {mnemonic}"]
         if cells:
             lines.append("        nonlocal " + ", ".join(cells))
         lines.extend("        " + line for line in code.split("\n"))
         defs.append("\n".join(lines))
     tables = []
-    for table in _cpu._TABLES:
+    for table in _handlers._TABLES:
         lines = [f"    {table}_ops = ["]
         for opcode in range(256):
             lines.append(f"        {table}_{opcode:02X},  # {opcode:02X} {_TEMPLATES[(table, opcode)][0]}")
         lines.append("    ]")
         tables.append("\n".join(lines))
-    tail = _cpu.fill_tail(_cpu._CORE_TAIL, _TAIL_SLOTS)
-    names = ", ".join(sorted(_BLOCK_CELLS))
-    begin = tail.index("    def run(until):")
-    tail = tail[:begin] + _BLOCK_CORE.lstrip("\n") + _CELL_HOLDER.format(names=names) + "\n" + tail[begin:]
-    marker = '\n    return {\n        "run": run,'
-    if marker not in tail:
-        raise AssertionError("the core tail's result dict is not where the block engine expects it")
-    tail = tail.replace(marker, '\n    return {\n        "block_stats": cache.stats, "release": cache.release, "run": run,')
-    window = '        write_ceiling = getattr(bus, "write_ceiling", 0x10000)\n'
-    if window not in tail:
-        raise AssertionError("the core tail's refresh_bus is not what the block engine expects")
-    tail = tail.replace(window, window + "        cache.set_window(write_floor, write_ceiling)\n", 1)
+    tail = _handlers.fill_tail(_handlers._CORE_TAIL, _TAIL_SLOTS)
     tail = _tail_timing(expand_checked(tail))
-    return "\n".join([_cpu._CORE_HEAD, *defs, *tables, tail]) + "\n"
+    return "\n".join([_handlers._CORE_HEAD, *defs, *tables, tail]) + "\n"
 
 
 GENERATED_SOURCE = _generate()
-_block_globals = dict(_cpu._namespace)
+_block_globals = dict(_handlers._namespace)
 _block_globals.pop("build", None)
 _block_globals["BlockCache"] = BlockCache
 exec(compile(GENERATED_SOURCE, "<emu.z80.blocks generated core>", "exec"), _block_globals)
-build = _block_globals["build"]
+_build_core = _block_globals["build"]
+
+
+def build(bus, options: BlockOptions | None = None) -> dict:
+    """The block engine's core for ``bus`` (the closure core's dict, plus
+    ``block_stats``, ``release`` and ``block_cache``), building its blocks
+    with ``options`` (DEFAULT_OPTIONS when None)."""
+    if options is not None and not isinstance(options, BlockOptions):
+        raise TypeError(f"block options must be a BlockOptions, not {type(options).__name__}")
+    core = _build_core(bus)
+    core["block_cache"].options = DEFAULT_OPTIONS if options is None else options
+    return core
 
 
 if __name__ == "__main__":
