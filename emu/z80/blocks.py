@@ -1,10 +1,14 @@
 """The block engine: runs of Z-80 code translated into one Python function each.
 
 ``Z80(bus, engine="blocks")`` runs on this engine; ``engine="closures"`` on
-the per-instruction closures of emu/z80/cpu.py.  Both are generated from the
-same handler templates (``handlers.HANDLERS``): this module writes no instruction
-semantics of its own.  The design is described in docs/z80-core.md, "The
-block engine"; in short:
+the per-instruction closures of emu/z80/handlers.py.  Both are generated from
+the same handler templates (``handlers.HANDLERS``): this module writes no
+instruction semantics of its own.  Where an instruction sends control comes
+from the spec (isa ``TableEntry.flow``), what it touches from its handlers'
+effects (emu/z80/effects.py); a block's code is parsed into statement
+objects (emu/z80/ir.py) and goes through the passes BlockOptions turns on
+(emu/z80/passes/), then is compiled from that form.  The design is
+described in docs/z80-core.md, "The block engine"; in short:
 
 * A *block* starts at an address and follows the code: straight-line
   instructions, jumps and calls to literal targets (JP nn, JR e, CALL nn,
