@@ -16,8 +16,6 @@ shown as ``DEFB`` rows (Table 17's step table TABP) instead of code.
 from __future__ import annotations
 
 from emu.z80.isa import Decoded, decode, defb_text, format_operand
-from emu.common.errors import UserError
-from emu.common.numbers import parse_int
 
 ADDRESS_SPACE = 0x10000
 DATA_BYTES_PER_ROW = 4
@@ -134,39 +132,3 @@ def listing(data: bytes, org: int = 0, length: int | None = None,
         lines.append(format_line(d))
     return "\n".join(lines) + "\n"
 
-
-def read_symbols(text: str, where: str = "symbols") -> dict[int, str]:
-    """address -> name from a symbol file: ``NAME EQU 7000H`` lines (what
-    ``mm5 asm --symbols`` writes; ``NAME: EQU``, ``NAME = value`` too) or
-    ``7000H NAME`` / ``NAME 7000H`` pairs.  Of two names for one address
-    the first is kept, a label (``; code-relative``, ``; data-relative``)
-    before a constant (``; absolute``, as ``mm5 asm --symbols`` marks them)."""
-
-    out: dict[int, str] = {}
-    constants: dict[int, str] = {}   # "; absolute" EQUs: used only where no label is
-    for line_no, raw in enumerate(text.splitlines(), start=1):
-        code, _, comment = raw.partition(";")
-        words = code.replace(":", " ").replace("=", " EQU ").split()
-        if not words:
-            continue
-        if len(words) == 3 and words[1].upper() in ("EQU", "DEFL", "SET"):
-            name, value = words[0], words[2]
-        elif len(words) == 2:
-            name, value = words
-            try:
-                parse_int(name)
-                name, value = value, name
-            except ValueError:
-                pass
-        else:
-            raise UserError(f"{where}:{line_no}: expected NAME EQU VALUE, not {raw.strip()!r}")
-        try:
-            addr = parse_int(value)
-        except ValueError:
-            raise UserError(f"{where}:{line_no}: bad value {value!r} for {name}") from None
-        if not 0 <= addr <= 0xFFFF:
-            raise UserError(f"{where}:{line_no}: {name} = {value} is outside 0000H-FFFFH")
-        (constants if comment.split()[:1] == ["absolute"] else out).setdefault(addr, name.upper())
-    for addr, name in constants.items():
-        out.setdefault(addr, name)
-    return out
