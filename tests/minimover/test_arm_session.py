@@ -165,3 +165,17 @@ def test_key_script_holds():
     script = parse_key_script("1+q@0-500, 0@600")
     assert script.holds[0].keys == ("1", "Q")
     assert float(script.end_ms) == 650
+
+
+def test_command_results_reports_a_step_through_its_command_result():
+    # emu/minimover/arm_report.command_results: a StepCall is replaced by the
+    # CommandResult that holds it; anything else passes through in order
+    from emu.minimover import arm_report, requests
+
+    session = ArmSession()
+    call = session.execute(requests.parse_statement("@STEP 50,2,1"))
+    read = session.execute(requests.parse_statement("@READ"))
+    results = arm_report.command_results(session, [call, read])
+    assert results[0] is session.commands[0] and results[0].step_call is call
+    assert results[1] is read
+    assert arm_report.command_results(session, []) == []
