@@ -171,7 +171,8 @@ def test_two_servers_have_different_tokens(lab_server):
 @pytest.mark.parametrize("origin, allowed", [
     (None, True), ("http://127.0.0.1:{port}", True), ("http://localhost:{port}", True),
     ("http://127.0.0.1:{other}", False), ("http://evil.example", False), ("null", False),
-    ("https://127.0.0.1:{port}", False)])
+    ("https://127.0.0.1:{port}", False), ("http://127.0.0.1:{port}/", False),
+    ("http://127.0.0.1:{port}.evil.example", False)])
 def test_origin_is_checked_as_well_as_host(lab_server, origin, allowed):
     url, server = lab_server(Session.for_step(50, [21, 3]))
     port = server.server_address[1]
