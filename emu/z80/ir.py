@@ -52,7 +52,17 @@ class Stmt:
     def _summarise(self) -> None:
         loads, stores = set(), set()
         calls = False
-        stack = list(self.expressions())
+        if type(self) is Assign:        # (its targets without the nodes expressions() makes)
+            stack = [self.value]
+            for target in self.targets:
+                if type(target) is str:
+                    stores.add(target)
+                elif type(target) is tuple:
+                    stores.update(target)
+                else:
+                    stack.append(target)    # memory[ea]: the names it reads
+        else:
+            stack = list(self.expressions())
         while stack:                    # ast.walk, without its generators (a block has thousands of nodes)
             node = stack.pop()
             kind = type(node)
@@ -253,6 +263,18 @@ class Loop(Stmt):
         return f"Loop({len(self.body)})"
 
 
+def rebuilt(statement: Stmt, bodies: list[list[Stmt]]) -> Stmt:
+    """``statement`` (an If or a Loop) with its nested bodies replaced by
+    ``bodies``: the statement itself when every body holds the same
+    statements, so what it knows of itself (loads, stores) is kept."""
+    if all(len(new) == len(old) and all(x is y for x, y in zip(new, old))
+           for new, old in zip(bodies, statement.bodies())):
+        return statement
+    if isinstance(statement, If):
+        return If(statement.test, *bodies)
+    return Loop(*bodies)
+
+
 def _target_node(target) -> ast.expr:
     if isinstance(target, ast.Subscript):
         return target
@@ -323,8 +345,133 @@ def to_ast(statements: list[Stmt]) -> list[ast.stmt]:
 
 
 def parse(source: str) -> list[Stmt]:
-    """Block source (statements at the top level) as IR."""
-    return from_ast(ast.parse(source).body)
+    """Block source (statements at the top level) as IR: the same statements
+    as ``from_ast(ast.parse(source).body)``, made faster.
+
+    A block's source is mostly lines that recur (the same instruction on
+    several paths of its tree, in block after block: over ZEXDOC's first
+    blocks one line in nine is new), and ``ast.parse`` spends its time
+    making node objects.  So the source is split into statements by its
+    indentation: a simple statement's line is parsed once per process
+    (_line_statements) and an ``if``/``elif``/``while True`` header's test
+    once (_test); each place a line is used gets statement objects of its
+    own (the passes tell statements apart by identity), which share the
+    line's expression nodes and what it loads and stores.  Anything else
+    (a comment, a one-line ``if x: y``, a statement the IR does not hold)
+    goes to ``ast.parse`` whole, with the lines under it."""
+    lines = [line for line in source.split("\n") if line.strip() and not line.lstrip().startswith("#")]
+    if len(_LINES) > MAX_CACHED_LINES:
+        _LINES.clear()
+        _TESTS.clear()
+    return _parse_body(lines, 0, 0)[0]       # (every line is at 0 or under it: the whole source)
+
+
+#: Lines (and tests) parsed once per process, at most this many of each kept.
+MAX_CACHED_LINES = 1 << 16
+_LINES: dict[str, tuple] = {}
+_TESTS: dict[str, ast.expr] = {}
+_COMPOUND = ("if ", "elif ", "else", "while ", "for ", "with ", "try", "except", "finally", "def ", "class ",
+             "async ", "match ", "#", "@")
+
+
+def _indent(line: str) -> int:
+    return len(line) - len(line.lstrip(" "))
+
+
+def _parse_body(lines: list[str], i: int, indent: int) -> tuple[list[Stmt], int]:
+    """The statements of lines[i:] indented ``indent``, and the line after them."""
+    out: list[Stmt] = []
+    n = len(lines)
+    while i < n:
+        line = lines[i]
+        depth = _indent(line)
+        if depth < indent:
+            break
+        text = line[depth:]
+        if depth > indent:
+            raise ValueError(f"block source indented unexpectedly: {text!r}")
+        if not text.startswith(_COMPOUND):
+            out += [_fresh(s) for s in _line_statements(text)]
+            i += 1
+            continue
+        head = None
+        if text.endswith(":"):
+            if text.startswith("if "):
+                head = "if"
+            elif text == "while True:":
+                head = "while"
+        if head is None or i + 1 == n or _indent(lines[i + 1]) <= depth:
+            statements, i = _whole(lines, i, depth)
+            out += statements
+            continue
+        if head == "while":
+            body, i = _parse_body(lines, i + 1, _indent(lines[i + 1]))
+            out.append(Loop(body))
+            continue
+        statement, i = _parse_if(lines, i, depth, text[3:-1])
+        out.append(statement)
+    return out, i
+
+
+def _parse_if(lines: list[str], i: int, depth: int, test: str) -> tuple[Stmt, int]:
+    """The If whose header (test ``test``) is lines[i], with its elif/else arms."""
+    body, i = _parse_body(lines, i + 1, _indent(lines[i + 1]))
+    orelse: list[Stmt] = []
+    if i < len(lines) and _indent(lines[i]) == depth:
+        text = lines[i][depth:]
+        nested = i + 1 < len(lines) and _indent(lines[i + 1]) > depth
+        if text.startswith("elif ") and text.endswith(":") and nested:
+            statement, i = _parse_if(lines, i, depth, text[5:-1])
+            orelse = [statement]
+        elif text == "else:" and nested:
+            orelse, i = _parse_body(lines, i + 1, _indent(lines[i + 1]))
+        elif text.startswith(("elif", "else")):
+            raise ValueError(f"block source: an arm the IR parser does not hold: {text!r}")
+    return If(_test(test), body, orelse), i
+
+
+def _whole(lines: list[str], i: int, depth: int) -> tuple[list[Stmt], int]:
+    """A statement the line cache does not take (lines[i] and the lines under
+    it, with its elif/else arms), parsed whole by ast.parse."""
+    j = i + 1
+    while j < len(lines) and (_indent(lines[j]) > depth
+                              or lines[j][depth:].startswith(("elif", "else", "except", "finally"))):
+        j += 1
+    text = "\n".join(line[depth:] for line in lines[i:j])
+    return from_ast(ast.parse(text).body), j
+
+
+def _line_statements(text: str) -> tuple:
+    """The statements of one simple line, parsed once (their summaries made)."""
+    statements = _LINES.get(text)
+    if statements is None:
+        statements = tuple(from_ast(ast.parse(text).body))
+        for statement in statements:
+            statement.loads                     # (summarised once, for every place it is used)
+        _LINES[text] = statements
+    return statements
+
+
+def _test(text: str) -> ast.expr:
+    node = _TESTS.get(text)
+    if node is None:
+        node = _TESTS[text] = ast.parse(text, mode="eval").body
+    return node
+
+
+def _fresh(statement: Stmt) -> Stmt:
+    """A statement object of its own for one place ``statement``'s line is
+    used: its fields and summary shared, its identity new."""
+    new = object.__new__(type(statement))
+    for cls in type(statement).__mro__:
+        for slot in getattr(cls, "__slots__", ()):
+            try:
+                setattr(new, slot, getattr(statement, slot))
+            except AttributeError:
+                pass
+    if type(new) is Assign:
+        new.targets = list(new.targets)
+    return new
 
 
 def compile_function(statements: list[Stmt], name_: str, cells: list[str], filename: str):

@@ -64,6 +64,109 @@ def test_the_ir_refuses_what_it_does_not_hold():
         ir.parse("for x in y:\n    pass")
 
 
+_FORMS = """
+# a comment, then the forms a block's source holds
+if t + 10 >= stop:
+    return run_singles()
+skip = (b - 1) & 0xFF
+if fit < skip: skip = fit
+while True:
+    a ^= c
+    if f & 64:
+        a = RRC_A[a]
+    elif f & 1:
+        d, e = e, d
+    else:
+        memory[ea] = a
+        if direct2[sp]:
+            memory[sp + 1] = a
+        else:
+            write_slow(sp, f)
+    a ^= c
+    __mark__(32768, 0)
+    t += 4; r += 1
+    continue
+"""
+
+
+def _dump(statements) -> list[str]:
+    return [ast.dump(node) for node in ir.to_ast(statements)]
+
+
+def test_parse_gives_what_ast_parse_gives():
+    # the line cache's parser against the whole-source one, on every form
+    # (and on blocks of real code: tests/z80/test_blocks.py compiles them)
+    source = _FORMS.strip("\n")
+    assert _dump(ir.parse(source)) == _dump(ir.from_ast(ast.parse(source).body))
+    assert _dump(ir.parse(source)) == _dump(ir.parse(source))          # again, from the cache
+    # a comment is no statement, wherever it is indented
+    assert _dump(ir.parse("a = 1\n        # note\nb = 2")) == _dump(ir.parse("a = 1\nb = 2"))
+    # a test is parsed once: two parses share its node
+    assert ir.parse("if t > 4:\n    a = 1")[0].test is ir.parse("if t > 4:\n    b = 1")[0].test
+    marks = [s for s in ir.parse(source)[-1].body if isinstance(s, ir.Mark)]
+    assert [(m.addr, m.kind) for m in marks] == [(32768, 0)]
+
+
+def test_each_use_of_a_line_is_a_statement_of_its_own():
+    # the passes tell statements apart by identity: a line used twice is two
+    # statements (sharing the line's expression nodes and summary)
+    first, second = ir.parse("a ^= c\na ^= c")
+    assert first is not second and first.value is second.value
+    assert first.loads == second.loads == {"a", "c"} and first.stores == {"a"}
+    again = ir.parse("x = y = a ^ c\nx = y = a ^ c")
+    assert again[0].targets is not again[1].targets
+
+
+def test_parse_refuses_source_it_cannot_place():
+    with pytest.raises(ValueError, match="indented unexpectedly: 'b = 2'"):
+        ir.parse("a = 1\n    b = 2")
+    with pytest.raises(ValueError, match="indented unexpectedly: 'a = 1'"):
+        ir.parse("    a = 1\nb = 2")
+    with pytest.raises(ValueError, match="does not hold: while x:"):
+        ir.parse("while x:\n    a = 1")
+    with pytest.raises(ValueError, match="an arm the IR parser does not hold: 'elif c: d = 2'"):
+        ir.parse("if a:\n    b = 1\nelif c: d = 2")
+    with pytest.raises(SyntaxError):
+        ir.parse("if a:\nb = 1")                  # a header with nothing under it
+    with pytest.raises(ValueError, match="an arm the IR parser does not hold: 'else: x = 1'"):
+        ir.parse("if a:\n    b = 1\nelse: x = 1")
+    with pytest.raises(SyntaxError):
+        ir.parse("a = = 1")
+
+
+def test_the_line_cache_is_bounded(monkeypatch):
+    monkeypatch.setattr(ir, "MAX_CACHED_LINES", 2)
+    ir._LINES.clear()
+    ir.parse("a = 1\nb = 2\nc = 3")          # 3 lines: past the bound at the next parse
+    assert len(ir._LINES) == 3
+    ir.parse("d = 4")
+    assert set(ir._LINES) == {"d = 4"}
+    ir.parse("e = 5")
+    assert set(ir._LINES) == {"d = 4", "e = 5"}
+    ir.parse("f = 6")                        # 2 lines: at the bound, kept
+    assert set(ir._LINES) == {"d = 4", "e = 5", "f = 6"}
+
+
+def test_rebuilt_keeps_a_statement_whose_bodies_are_unchanged():
+    [branch, loop] = _ir("""
+    if a:
+        b = 1
+    else:
+        c = 2
+    while True:
+        continue
+    """)
+    assert ir.rebuilt(branch, [list(branch.body), list(branch.orelse)]) is branch
+    assert ir.rebuilt(loop, [list(loop.body)]) is loop
+    changed = ir.rebuilt(branch, [branch.body, []])
+    assert changed is not branch and changed.test is branch.test and changed.orelse == []
+    assert changed.body == branch.body
+    longer = ir.rebuilt(loop, [loop.body + loop.body])
+    assert isinstance(longer, ir.Loop) and len(longer.body) == 2
+    shorter = ir.rebuilt(branch, [[], branch.orelse])
+    assert shorter is not branch and shorter.body == []
+
+
 def test_compile_function_makes_a_closure_over_the_cells():
     code = ir.compile_function(_ir("a = (a + b) & 0xFF\nreturn"), "blk", ["a", "b"], "<test>")
     assert code.co_freevars == ("a", "b")
@@ -365,6 +468,37 @@ def test_dead_stores_do_not_look_into_a_forks_arm():
     wz = 5
     if f & 64:
         wz = 6
+        return
+    return
+    """)
+
+
+def test_dead_stores_look_into_an_arm_after_one_that_changed():
+    # the first arm drops a store in the round the second arm is first
+    # seen: the second arm's own dead stores go too (not left as looked at)
+    before = _ir("""
+    if a:
+        __mark__(1, 0)
+        q_at = r
+        __mark__(2, 0)
+        q_at = r + 1
+        __mark__(3, 2)
+        return
+    if b:
+        __mark__(4, 0)
+        f = 1
+        __mark__(5, 0)
+        f = 2
+        __mark__(6, 2)
+        return
+    return
+    """)
+    _same(dead_stores.run(before), """
+    if a:
+        q_at = r + 1
+        return
+    if b:
+        f = 2
         return
     return
     """)

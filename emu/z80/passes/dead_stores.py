@@ -24,9 +24,14 @@ NAMES = ("q_at", "wz", "f")
 
 
 def run(body: list[ir.Stmt]) -> list[ir.Stmt]:
+    # quiet: the If and Loop statements (by id, held so the id stays theirs)
+    # whose nested bodies a round found nothing in.  A body's stores are
+    # judged by that body alone, and _apply keeps such a statement as it is,
+    # so the next rounds need not look into it again.
+    quiet: dict[int, ir.Stmt] = {}
     while True:
         changes: dict[int, ir.Stmt | None] = {}
-        _walk(body, changes)
+        _walk(body, changes, quiet)
         if not changes:
             return body
         body = _apply(body, changes)
@@ -36,11 +41,17 @@ def _assigns(statement: ir.Stmt, name: str) -> bool:
     return isinstance(statement, ir.Assign) and name in statement.targets
 
 
-def _walk(body: list[ir.Stmt], changes: dict) -> None:
+def _walk(body: list[ir.Stmt], changes: dict, quiet: dict) -> None:
     for statement in body:
-        for inner in statement.bodies():
-            _walk(inner, changes)
+        bodies = statement.bodies()
+        if bodies and id(statement) not in quiet:
+            before = len(changes)
+            for inner in bodies:
+                _walk(inner, changes, quiet)
+            if len(changes) == before:
+                quiet[id(statement)] = statement
     parts = [(mark, statements) for mark, statements in ir.segments(body) if mark.kind != ir.Mark.LAST]
+    before = len(changes)
     for name in NAMES:
         for k, (mark, statements) in enumerate(parts):
             if mark.kind == ir.Mark.FORK:
@@ -59,7 +70,7 @@ def _walk(body: list[ir.Stmt], changes: dict) -> None:
                 changes[id(store)] = ir.Assign(targets, store.value)
             elif not any(isinstance(n, ast.Call) for n in ast.walk(store.value)):
                 changes[id(store)] = None
-        if changes:
+        if len(changes) > before:
             return          # one name at a time: the next round sees the new statements
 
 
@@ -82,9 +93,7 @@ def _apply(body: list[ir.Stmt], changes: dict) -> list[ir.Stmt]:
             statement = changes[id(statement)]
             if statement is None:
                 continue
-        elif isinstance(statement, ir.If):
-            statement = ir.If(statement.test, _apply(statement.body, changes), _apply(statement.orelse, changes))
-        elif isinstance(statement, ir.Loop):
-            statement = ir.Loop(_apply(statement.body, changes))
+        elif isinstance(statement, (ir.If, ir.Loop)):
+            statement = ir.rebuilt(statement, [_apply(body, changes) for body in statement.bodies()])
         out.append(statement)
     return out

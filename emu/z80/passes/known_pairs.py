@@ -96,7 +96,7 @@ def _walk(body: list[ir.Stmt], facts: Facts):
     for statement in body:
         if isinstance(statement, ir.Loop):
             inner, _ = _walk(statement.body, Facts())
-            out.append(ir.Loop(inner))
+            out.append(ir.rebuilt(statement, [inner]))
             facts = Facts() if statement.calls_out else facts
             facts.forget(statement.stores)
             continue

@@ -79,10 +79,7 @@ def _without(body: list[ir.Stmt], dropped: set) -> list[ir.Stmt]:
     for statement in body:
         if id(statement) in dropped:
             continue
-        if isinstance(statement, ir.If):
-            statement = ir.If(statement.test, _without(statement.body, dropped),
-                              _without(statement.orelse, dropped))
-        elif isinstance(statement, ir.Loop):
-            statement = ir.Loop(_without(statement.body, dropped))
+        if isinstance(statement, (ir.If, ir.Loop)):
+            statement = ir.rebuilt(statement, [_without(body, dropped) for body in statement.bodies()])
         out.append(statement)
     return out

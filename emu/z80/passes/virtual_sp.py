@@ -126,7 +126,7 @@ def _walk(body: list[ir.Stmt], k: int):
             inner, k_inner, inner_ends = _walk(statement.body, 0)
             if not inner_ends and k_inner:
                 inner.append(write_back(k_inner))
-            out.append(ir.Loop(inner))
+            out.append(ir.rebuilt(statement, [inner]))
             continue
         if isinstance(statement, ir.If):
             arms = []
