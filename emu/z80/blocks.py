@@ -117,7 +117,20 @@ class BlockOptions:
     (another CPU's, ``_KNOWN_STARTS``) is tried on this entry instead: if
     the process holds the code object for its bytes now, it is installed;
     if not, it counts on to ``hot_after``.  At or above ``hot_after`` it
-    changes nothing."""
+    changes nothing.
+
+    ``hot_tstates`` and ``weigh_after``: a start is also hot when the cold
+    code run from it takes long.  Once the CPU's T-state count is past
+    ``weigh_after``, each stretch the handlers run from a start (cold() to
+    the next compiled or due start, or to the run's stop) counts, besides
+    its entry, one entry per ``tstates_per_entry`` T-states it took
+    (``hot_tstates // hot_after``), up to ``hot_after - 1``: the next entry
+    compiles it.  Before ``weigh_after`` only entries count, so a short
+    program (ZEXDOC's first 2 M T-states, the fresh-program benchmark)
+    compiles only what it enters ``hot_after`` times; a long one stops
+    paying the handlers for the code between its hot loops (ZEXDOC's
+    harness, whose starts are entered once per test vector).  The figures
+    are chosen by measurement (docs/z80-core.md, "Tiered execution")."""
 
     passes: tuple = PASSES
     max_block_instructions: int = 64
@@ -126,12 +139,23 @@ class BlockOptions:
     max_unrolls: int = 3
     hot_after: int = 8192
     known_after: int = 16
+    hot_tstates: int = 20_000
+    weigh_after: int = 4_000_000
+
+    @property
+    def tstates_per_entry(self) -> int:
+        """A cold stretch's T-states that count as one entry of its start."""
+        return max(1, self.hot_tstates // self.hot_after)
 
     def __post_init__(self) -> None:
         for name in ("hot_after", "known_after"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= MAX_HOT_AFTER:
                 raise ValueError(f"block option {name}: {value!r} is not an entry count 1..{MAX_HOT_AFTER}")
+        for name, least in (("hot_tstates", 1), ("weigh_after", 0)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < least:
+                raise ValueError(f"block option {name}: {value!r} is not a T-state count of at least {least}")
         unknown = set(self.passes) - set(PASSES)
         if unknown:
             raise ValueError(f"unknown block passes {sorted(unknown)}: choose from {', '.join(PASSES)}")
@@ -1580,6 +1604,8 @@ _BLOCK_CORE = '''
     single_heat = {}                       # the same, single-instruction blocks (step())
     cold_ops = []                          # base_ops, counting entries (cold; the first run() makes it)
     hot_after = 1                          # compiled on this entry (configure() sets it)
+    tstates_per_entry = 1                  # a cold stretch's T-states per entry it counts as (configure())
+    weigh_after = 0                        # from this T-state of the CPU's on (configure())
 
     def cold():
         """blocks[pc] of a start not compiled yet.  Count the entry; on the
@@ -1587,7 +1613,8 @@ _BLOCK_CORE = '''
         one instruction at a time (the closure engine's loop, over cold_ops)
         until stop: the starts control moves to on the way are counted by
         the wrapped handlers (counted), which end the loop at one that is
-        due or compiled."""
+        due or compiled.  Past weigh_after, the stretch's T-states count
+        as entries of p too (BlockOptions.hot_tstates), short of compiling."""
         nonlocal r, t
         p = pc
         n = heat[p] + 1
@@ -1599,9 +1626,16 @@ _BLOCK_CORE = '''
                 block()
                 return
         ops, mem = cold_ops, memory         # (locals: the loop is the closure engine's)
+        began = t
         for r in count(r + 1):              # R as the closure engine's run() counts it
             t += ops[mem[pc]]()
             if t >= stop:
+                # the stretch run from p counts too: an entry per
+                # tstates_per_entry T-states it took (BlockOptions.hot_tstates)
+                n = heat[p]
+                if n != HOT and t_base + t > weigh_after:
+                    n += (t - began) // tstates_per_entry
+                    heat[p] = n if n < hot_after else hot_after - 1
                 return
 
     def counted(handler):
@@ -1639,9 +1673,11 @@ _BLOCK_CORE = '''
         interp_one()
 
     def configure(options):
-        nonlocal hot_after
+        nonlocal hot_after, tstates_per_entry, weigh_after
         cache.options = options
         hot_after = options.hot_after
+        tstates_per_entry = options.tstates_per_entry
+        weigh_after = options.weigh_after
 
     blocks = []                            # start address -> block (run() fills it with cold)
     singles = {}                           # start address -> single-instruction block
@@ -1717,6 +1753,7 @@ _block_globals["array"] = array
 _block_globals["NO_CODE"] = NO_CODE
 _block_globals["window_arrays"] = _window_arrays
 _block_globals["MAX_HOT_AFTER"] = MAX_HOT_AFTER
+_block_globals["HOT"] = HOT
 _block_globals["MOVES_CONTROL"] = MOVES_CONTROL
 exec(_PRODUCT["code"], _block_globals)
 _build_core = _block_globals["build"]

@@ -380,3 +380,95 @@ def test_a_stepped_cpu_goes_without_the_cycle_collector():
             assert gone() is None, hot_after
     finally:
         gc.enable()
+
+
+# ------------------------------------- long cold stretches (hot_tstates, weigh_after)
+
+# 8000 NOP x6 / 8006 JP 8000: 34 T a pass, its start entered by each JP
+_NOP_LOOP = bytes([0x00] * 6 + [0xC3, 0x00, 0x80])
+_NOP_PASS = 6 * 4 + 10
+
+
+def _weighing(hot_after: int, hot_tstates: int, weigh_after: int) -> blocks.BlockOptions:
+    return dataclasses.replace(_options(hot_after), hot_tstates=hot_tstates, weigh_after=weigh_after)
+
+
+def _nop_loop(options: blocks.BlockOptions):
+    bus = _Bus()
+    bus.memory[ORG:ORG + len(_NOP_LOOP)] = _NOP_LOOP
+    cpu = Z80(bus, engine="blocks", block_options=options)
+    cpu.set_state({"pc": ORG, "sp": STACK, "tstates": 0})
+    return cpu
+
+
+def test_the_t_states_per_entry_come_from_hot_tstates_and_hot_after():
+    assert blocks.BlockOptions(hot_after=100, hot_tstates=4000).tstates_per_entry == 40
+    assert blocks.BlockOptions(hot_after=100, hot_tstates=4099).tstates_per_entry == 40
+    assert blocks.BlockOptions(hot_after=100, hot_tstates=99).tstates_per_entry == 1     # never 0
+    assert blocks.BlockOptions(hot_tstates=1, weigh_after=0).weigh_after == 0
+    for name, bad in (("hot_tstates", 0), ("hot_tstates", -5), ("hot_tstates", True), ("weigh_after", -1),
+                      ("weigh_after", 1.5), ("weigh_after", "0")):
+        with pytest.raises(ValueError, match=name):
+            blocks.BlockOptions(**{name: bad})
+
+
+def test_a_cold_stretch_counts_its_t_states_as_entries_past_weigh_after():
+    # one run of 3400 T from 8000: its entry, 100 JPs back to it, and then
+    # the stretch's 3400 T at 40 T an entry: 1 + 100 + 85
+    for weigh_after, weighed in ((0, True), (3399, True), (3400, False), (10 ** 9, False)):
+        cpu = _nop_loop(_weighing(1000, 40_000, weigh_after))
+        cpu.run(100 * _NOP_PASS)
+        assert cpu.tstates == 3400
+        heat = _cache(cpu).heat[ORG]
+        assert heat == 1 + 100 + (85 if weighed else 0), (weigh_after, heat)
+        assert not _live_starts(cpu)
+
+
+def test_a_stretch_never_weighs_a_start_past_its_next_entry():
+    # the weight stops one short of hot_after: the start compiles on the
+    # entry that follows, not inside the stretch that was cold
+    cpu = _nop_loop(_weighing(1000, 2000, 0))         # 2 T an entry: 1 + 100 + 1700 is past 999
+    cpu.run(100 * _NOP_PASS)
+    assert _cache(cpu).heat[ORG] == 999 and not _live_starts(cpu)
+    cpu.run(cpu.tstates + 3 * _NOP_PASS)              # its next entry (run() enters it)
+    assert _live_starts(cpu) == {ORG} and _cache(cpu).heat[ORG] == blocks.HOT
+    # promoted early or not, the machine is the same
+    reference = _nop_loop(_weighing(1000, 2000, 10 ** 9))
+    reference.run(100 * _NOP_PASS)
+    reference.run(reference.tstates + 3 * _NOP_PASS)
+    assert not _live_starts(reference) and reference.get_state() == cpu.get_state()
+
+
+def test_a_start_compiled_inside_its_own_stretch_stays_hot():
+    # the JP back to 8000 makes it due inside the stretch begun there: the
+    # stretch's weight must not be added to HOT (a 16-bit counter)
+    cpu = _nop_loop(_weighing(3, 30, 0))
+    cpu.run(10 * _NOP_PASS)
+    assert _live_starts(cpu) == {ORG} and _cache(cpu).heat[ORG] == blocks.HOT
+    assert cpu.tstates == 10 * _NOP_PASS
+
+
+def test_a_stretch_weighs_only_its_own_t_states_and_the_cpu_s_count():
+    # 8000 LD HL,9000h / JP (HL), compiled; 9000 NOP x6 / JP 9000 cold.
+    # The stretch from 9000 begins 14 T into the run: 1 T an entry, its
+    # 100 passes weigh 3400, not the run's 3414
+    program = bytes([0x21, 0x00, 0x90, 0xE9])
+    loop = bytes([0x00] * 6 + [0xC3, 0x00, 0x90])
+    for weigh_after, weighed in ((0, 3400), (10 ** 9, 0)):
+        bus = _Bus()
+        bus.memory[ORG:ORG + 4] = program
+        bus.memory[0x9000:0x9000 + len(loop)] = loop
+        cpu = Z80(bus, engine="blocks", block_options=_weighing(60_000, 60_000, weigh_after))
+        cpu.set_state({"pc": ORG, "sp": STACK, "tstates": 0})
+        cpu.run(0)                                   # (the cache's tables are made at the first run)
+        _cache(cpu).compile_block(ORG)
+        cpu.run(14 + 100 * _NOP_PASS)
+        assert cpu.tstates == 14 + 100 * _NOP_PASS and _live_starts(cpu) == {ORG}
+        assert _cache(cpu).heat[0x9000] == 1 + 100 + weighed, weigh_after
+    # weigh_after is the CPU's T-state count, not the run's: a second run
+    # of 3400 T from T-state 3400 is past 3500
+    cpu = _nop_loop(_weighing(60_000, 60_000, 3500))
+    cpu.run(100 * _NOP_PASS)
+    assert _cache(cpu).heat[ORG] == 1 + 100
+    cpu.run(2 * 100 * _NOP_PASS)
+    assert _cache(cpu).heat[ORG] == 1 + 100 + 1 + 100 + 3400
