@@ -162,6 +162,8 @@ def test_zexdoc_first_2e8_tstates(benchmark, conformance, record_speed, engine):
         from emu.z80.cpu import Z80
 
         def setup():
+            if engine == "blocks":
+                _cold_blocks_cache()        # every round compiles its blocks, as a new program does
             harness = CpmHarness(program, io.StringIO(), partial(Z80, engine=engine))
             cpus.append(harness.cpu)
             return (harness,), {}
@@ -170,8 +172,6 @@ def test_zexdoc_first_2e8_tstates(benchmark, conformance, record_speed, engine):
             result = harness.run(ZEXDOC_PREFIX_TSTATES, budget_is_error=False)
             ran.append((result.stop, result.tstates))
 
-        if engine == "blocks":
-            _cold_blocks_cache()
         benchmark.pedantic(run, setup=setup, rounds=2, iterations=1, warmup_rounds=0)
     assert len(set(ran)) == 1 and ran[0][0] == "budget", ran  # same work every round
     record_speed(benchmark, ran[0][1])
