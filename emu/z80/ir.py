@@ -39,7 +39,9 @@ LOCATION = {"lineno": 1, "col_offset": 0, "end_lineno": 1, "end_col_offset": 0}
 class Stmt:
     """One statement; subclasses say what it holds."""
 
-    __slots__ = ("_loads", "_stores", "_calls_out")
+    # _node: the ast statement it was parsed from, when it is a simple
+    # statement of a cached line (to_ast gives that node again)
+    __slots__ = ("_loads", "_stores", "_calls_out", "_node")
 
     def expressions(self) -> list[ast.AST]:
         """Its own expression nodes (not those of nested statements)."""
@@ -326,6 +328,11 @@ def to_ast(statements: list[Stmt]) -> list[ast.stmt]:
     for s in statements:
         if isinstance(s, Mark):
             continue
+        try:
+            out.append(s._node)
+            continue
+        except AttributeError:
+            pass
         if isinstance(s, Assign):
             out.append(ast.Assign([_target_node(t) for t in s.targets], s.value, **LOCATION))
         elif isinstance(s, AugAssign):
@@ -445,9 +452,12 @@ def _line_statements(text: str) -> tuple:
     """The statements of one simple line, parsed once (their summaries made)."""
     statements = _LINES.get(text)
     if statements is None:
-        statements = tuple(from_ast(ast.parse(text).body))
-        for statement in statements:
+        nodes = ast.parse(text).body
+        statements = tuple(from_ast(nodes))
+        for statement, node in zip(statements, nodes):
             statement.loads                     # (summarised once, for every place it is used)
+            if not isinstance(statement, Mark):
+                statement._node = node          # (to_ast gives it back: passes never change a statement)
         _LINES[text] = statements
     return statements
 

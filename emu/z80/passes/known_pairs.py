@@ -76,13 +76,30 @@ def fold(expr: ast.expr, facts: Facts) -> ast.expr:
 
 def _may_fold(statement: ir.Stmt, facts: Facts) -> bool:
     """Whether the statement reads both registers of a pair the path knows."""
-    known, loads = facts.known, statement.loads
-    return any(hi in known and lo in known and hi in loads and lo in loads for hi, lo in PAIR_OF.items())
+    known = facts.known
+    if len(known) < 2:
+        return False                    # (most statements: no pair known at all)
+    loads = statement.loads
+    for hi, lo in PAIR_OF.items():
+        if hi in known and lo in known and hi in loads and lo in loads:
+            return True
+    return False
 
 
 def _callout(expr: ast.expr) -> bool:
-    return any(isinstance(n, ast.Call) and isinstance(n.func, ast.Name) and n.func.id in ir.CALLOUTS
-               for n in ast.walk(expr))
+    """Whether an ``if``'s test calls out of the CPU (remembered per test
+    node: ir.parse gives every use of a test the same node)."""
+    seen = _CALLOUT_TESTS.get(expr)
+    if seen is None:
+        if len(_CALLOUT_TESTS) > ir.MAX_CACHED_LINES:
+            _CALLOUT_TESTS.clear()
+        seen = _CALLOUT_TESTS[expr] = any(
+            isinstance(n, ast.Call) and isinstance(n.func, ast.Name) and n.func.id in ir.CALLOUTS
+            for n in ast.walk(expr))
+    return seen
+
+
+_CALLOUT_TESTS: dict[ast.expr, bool] = {}
 
 
 def run(body: list[ir.Stmt]) -> list[ir.Stmt]:

@@ -19,45 +19,63 @@ from emu.z80 import ir
 
 def run(body: list[ir.Stmt]) -> list[ir.Stmt]:
     body = list(body)
-    _walk(body)
+    _walk(body, {})
     return body
 
 
 def _store(statement: ir.Stmt):
     """The names v reads, for a store ``wz = v`` that reads no WZ; else None."""
-    if isinstance(statement, ir.Assign) and statement.targets == ["wz"] and "wz" not in _names(statement.value):
-        return _names(statement.value)
+    if isinstance(statement, ir.Assign) and statement.targets == ["wz"] and "wz" not in statement.loads:
+        return statement.loads          # (its target a name: what it loads is what v reads)
     return None
 
 
 def _names(expr: ast.expr) -> set:
-    return {n.id for n in ast.walk(expr) if isinstance(n, ast.Name)}
+    names = _NAMES.get(expr)
+    if names is None:
+        if len(_NAMES) > ir.MAX_CACHED_LINES:
+            _NAMES.clear()
+        names = _NAMES[expr] = frozenset(n.id for n in ast.walk(expr) if isinstance(n, ast.Name))
+    return names
 
 
-def _copy(body: list[ir.Stmt]) -> None:
-    """Nested bodies are changed in place: give each If and Loop its own lists."""
-    for k, statement in enumerate(body):
+# the names an if's test reads, per test node (ir.parse gives every use of
+# a test the same node)
+_NAMES: dict[ast.expr, frozenset] = {}
+
+
+def _copy(body: list[ir.Stmt], owned: dict, start: int = 0) -> None:
+    """Nested bodies are changed in place: give each If and Loop from
+    body[start] on its own lists, once (``owned``: those this pass made,
+    held so their ids stay theirs)."""
+    for k in range(start, len(body)):
+        statement = body[k]
+        if id(statement) in owned:
+            continue
         if isinstance(statement, ir.If):
-            body[k] = ir.If(statement.test, statement.body, statement.orelse)
+            statement = body[k] = ir.If(statement.test, statement.body, statement.orelse)
         elif isinstance(statement, ir.Loop):
-            body[k] = ir.Loop(statement.body)
+            statement = body[k] = ir.Loop(statement.body)
+        else:
+            continue
+        owned[id(statement)] = statement
 
 
-def _walk(body: list[ir.Stmt]) -> None:
-    _copy(body)
+def _walk(body: list[ir.Stmt], owned: dict) -> None:
+    _copy(body, owned)
     i = 0
     while i < len(body):
         statement = body[i]
         if isinstance(statement, ir.If):
-            _walk(statement.body)
-            _walk(statement.orelse)
+            _walk(statement.body, owned)
+            _walk(statement.orelse, owned)
         elif isinstance(statement, ir.Loop):
-            _walk(statement.body)
+            _walk(statement.body, owned)
         else:
             names = _store(statement)
             if names is not None:
                 del body[i]
-                placed = _sink(body, i, statement, names, nested=False)
+                placed = _sink(body, i, statement, names, False, owned)
                 if placed is not None and placed <= i:
                     i = placed + 1          # it went back where it was: go on after it
                 continue
@@ -68,7 +86,7 @@ def _ends_in_exit(body: list[ir.Stmt]) -> bool:
     return bool(body) and isinstance(body[-1], ir.Exit)
 
 
-def _sink(body: list[ir.Stmt], i: int, store: ir.Assign, names: set, nested: bool):
+def _sink(body: list[ir.Stmt], i: int, store: ir.Assign, names: set, nested: bool, owned: dict):
     """Place ``store`` on every continuation of body[i:]; the index it went
     in at in this body (None: placed deeper, dropped, or past the end of a
     nested body, whose parent goes on)."""
@@ -79,7 +97,7 @@ def _sink(body: list[ir.Stmt], i: int, store: ir.Assign, names: set, nested: boo
     def touches(statement: ir.Stmt) -> bool:
         return statement.mentions("wz") or bool(statement.stores & names)
 
-    _copy(body)
+    _copy(body, owned, i)                   # (nothing before i is changed)
     while i < len(body):
         statement = body[i]
         if isinstance(statement, ir.Exit):
@@ -94,11 +112,11 @@ def _sink(body: list[ir.Stmt], i: int, store: ir.Assign, names: set, nested: boo
                 return put(i)
             for way in ways:
                 if way:
-                    _sink(way, 0, store, names, nested=True)
+                    _sink(way, 0, store, names, True, owned)
             i += 1
             continue
         if (isinstance(statement, ir.Assign) and "wz" in statement.targets
-                and "wz" not in _names(statement.value) and not (set(statement.stores) - {"wz"}) & names):
+                and "wz" not in _value_names(statement) and not (set(statement.stores) - {"wz"}) & names):
             return None                     # WZ set again first: the store was dead here
         if touches(statement):
             return put(i)
@@ -107,3 +125,10 @@ def _sink(body: list[ir.Stmt], i: int, store: ir.Assign, names: set, nested: boo
         return None
     body.append(store)
     return len(body) - 1
+
+
+def _value_names(statement: ir.Assign) -> frozenset:
+    """The names an assignment's value reads (its loads, when every target is a name)."""
+    if all(isinstance(t, (str, tuple)) for t in statement.targets):
+        return statement.loads
+    return _names(statement.value)
