@@ -179,6 +179,44 @@ def test_zexdoc_first_2e8_tstates(benchmark, conformance, record_speed, engine):
         _record_blocks(benchmark, cpus[0])
 
 
+def test_zexdoc_first_2e8_tstates_paired(benchmark, conformance):
+    """The same figure as a ratio: each round runs ZEXDOC's first 2e8 T on
+    the default engine from a cleared code cache and then on skoolkit, back
+    to back, so a shared machine's load falls on both alike.  extra_info
+    holds every round's CPU seconds of each and their ratio (skoolkit's
+    over ours); the benchmark's own time is the pair's."""
+    import time
+
+    from emu.cpm import CpmHarness
+    from emu.z80.cpu import Z80
+
+    program = (conformance / "zex" / "zexdoc.com").read_bytes()
+    Simulator = _skoolkit()
+    ours, theirs, done = [], [], set()
+
+    def pair():
+        _cold_blocks_cache()
+        harness = CpmHarness(program, io.StringIO(), Z80)
+        began = time.process_time()
+        result = harness.run(ZEXDOC_PREFIX_TSTATES, budget_is_error=False)
+        ours.append(time.process_time() - began)
+        began = time.process_time()
+        tstates, text = _skoolkit_cpm(Simulator, program, ZEXDOC_PREFIX_TSTATES)
+        theirs.append(time.process_time() - began)
+        assert text.startswith("Z80 instruction exerciser"), text
+        done.add((result.stop, result.tstates, tstates))
+
+    benchmark.pedantic(pair, rounds=3, iterations=1, warmup_rounds=0)
+    assert len(done) == 1, done                                   # the same work every round
+    ratios = sorted(b / a for a, b in zip(ours, theirs))
+    benchmark.extra_info["ours_s"] = [round(x, 3) for x in ours]
+    benchmark.extra_info["skoolkit_s"] = [round(x, 3) for x in theirs]
+    benchmark.extra_info["x_skoolkit_median"] = round(ratios[len(ratios) // 2], 2)
+    benchmark.extra_info["x_skoolkit_rounds"] = [round(b / a, 2) for a, b in zip(ours, theirs)]
+    print(f"\nZEXDOC 2e8 T, paired rounds: ours {benchmark.extra_info['ours_s']} s, skoolkit "
+          f"{benchmark.extra_info['skoolkit_s']} s: {benchmark.extra_info['x_skoolkit_rounds']} x")
+
+
 # (c) the Table 17 driver (Section XI-C, asm/driver.asm): one call of STEP
 # moving all six joints at once, as ARMBASIC's @STEP does (Section VII-B).
 DRIVER_ORG = 0x7000
