@@ -179,12 +179,12 @@ def test_zexdoc_first_2e8_tstates(benchmark, conformance, record_speed, engine):
         _record_blocks(benchmark, cpus[0])
 
 
-def test_zexdoc_first_2e8_tstates_paired(benchmark, conformance):
-    """The same figure as a ratio: each round runs ZEXDOC's first 2e8 T on
-    the default engine from a cleared code cache and then on skoolkit, back
-    to back, so a shared machine's load falls on both alike.  extra_info
-    holds every round's CPU seconds of each and their ratio (skoolkit's
-    over ours); the benchmark's own time is the pair's."""
+def _paired(benchmark, conformance, tstates: int, rounds: int, warmup_rounds: int = 0) -> None:
+    """ZEXDOC's first ``tstates`` T as a ratio to skoolkit: each round runs
+    it on the default engine from a cleared code cache and then on
+    skoolkit, back to back, so a shared machine's load falls on both alike.
+    extra_info holds every round's CPU seconds of each and their ratio
+    (skoolkit's over ours); the benchmark's own time is the pair's."""
     import time
 
     from emu.cpm import CpmHarness
@@ -198,23 +198,28 @@ def test_zexdoc_first_2e8_tstates_paired(benchmark, conformance):
         _cold_blocks_cache()
         harness = CpmHarness(program, io.StringIO(), Z80)
         began = time.process_time()
-        result = harness.run(ZEXDOC_PREFIX_TSTATES, budget_is_error=False)
+        result = harness.run(tstates, budget_is_error=False)
         ours.append(time.process_time() - began)
         began = time.process_time()
-        tstates, text = _skoolkit_cpm(Simulator, program, ZEXDOC_PREFIX_TSTATES)
+        skoolkit_tstates, text = _skoolkit_cpm(Simulator, program, tstates)
         theirs.append(time.process_time() - began)
         assert text.startswith("Z80 instruction exerciser"), text
-        done.add((result.stop, result.tstates, tstates))
+        done.add((result.stop, result.tstates, skoolkit_tstates))
 
-    benchmark.pedantic(pair, rounds=3, iterations=1, warmup_rounds=0)
+    benchmark.pedantic(pair, rounds=rounds, iterations=1, warmup_rounds=warmup_rounds)
     assert len(done) == 1, done                                   # the same work every round
-    ratios = sorted(b / a for a, b in zip(ours, theirs))
-    benchmark.extra_info["ours_s"] = [round(x, 3) for x in ours]
-    benchmark.extra_info["skoolkit_s"] = [round(x, 3) for x in theirs]
-    benchmark.extra_info["x_skoolkit_median"] = round(ratios[len(ratios) // 2], 2)
-    benchmark.extra_info["x_skoolkit_rounds"] = [round(b / a, 2) for a, b in zip(ours, theirs)]
-    print(f"\nZEXDOC 2e8 T, paired rounds: ours {benchmark.extra_info['ours_s']} s, skoolkit "
-          f"{benchmark.extra_info['skoolkit_s']} s: {benchmark.extra_info['x_skoolkit_rounds']} x")
+    del ours[:warmup_rounds], theirs[:warmup_rounds]
+    ratios = [b / a for a, b in zip(ours, theirs)]
+    benchmark.extra_info["ours_s"] = [round(x, 4) for x in ours]
+    benchmark.extra_info["skoolkit_s"] = [round(x, 4) for x in theirs]
+    benchmark.extra_info["x_skoolkit_rounds"] = [round(x, 2) for x in ratios]
+    benchmark.extra_info["x_skoolkit_median"] = round(sorted(ratios)[len(ratios) // 2], 2)
+    print(f"\nZEXDOC's first {tstates:,} T, paired rounds: ours {benchmark.extra_info['ours_s']} s, "
+          f"skoolkit {benchmark.extra_info['skoolkit_s']} s: {benchmark.extra_info['x_skoolkit_rounds']} x")
+
+
+def test_zexdoc_first_2e8_tstates_paired(benchmark, conformance):
+    _paired(benchmark, conformance, ZEXDOC_PREFIX_TSTATES, rounds=3)
 
 
 # (c) the Table 17 driver (Section XI-C, asm/driver.asm): one call of STEP

@@ -23,7 +23,7 @@ import io
 from functools import partial
 
 import pytest
-from bench_cpu import _cold_blocks_cache, _record_blocks, _skoolkit, _skoolkit_cpm
+from bench_cpu import _cold_blocks_cache, _paired, _record_blocks, _skoolkit, _skoolkit_cpm
 
 from emu.z80 import blocks
 
@@ -80,6 +80,12 @@ def _zexdoc(conformance, benchmark, record_speed, row, tstates, rounds):
 @pytest.mark.parametrize("row", _rows(CURVE))
 def test_fresh_zexdoc_first_2e6_tstates(benchmark, conformance, record_speed, row):
     _zexdoc(conformance, benchmark, record_speed, row, FRESH_TSTATES, rounds=5)
+
+
+def test_fresh_zexdoc_first_2e6_tstates_paired(benchmark, conformance):
+    # the default engine and skoolkit round by round (bench_cpu._paired);
+    # the warm-up pair is left out (skoolkit's first round builds its tables)
+    _paired(benchmark, conformance, FRESH_TSTATES, rounds=8, warmup_rounds=1)
 
 
 @pytest.mark.parametrize("row", _rows(LONG_CURVE))

@@ -1639,8 +1639,9 @@ _BLOCK_CORE = '''
                 return
 
     def counted(handler):
-        """cold_ops[op] of an opcode that may move control (MOVES_CONTROL):
-        run the handler; if control moved (PC not 1-4 bytes on), the new PC
+        """cold_ops[op] of a prefix that may move control (MOVES_CONTROL
+        less COUNTING_OPCODES, whose cold_XX count inline): run the
+        handler; if control moved (PC not 1-4 bytes on), the new PC
         is a block start: count its entry.  If it is due (its hot_after-th
         entry: compile it) or not cold (HOT), end the loop at this boundary
         (stop = -1, as a HALT does): run() calls blocks[PC]."""
@@ -1660,6 +1661,13 @@ _BLOCK_CORE = '''
                     stop = -1
             return n
         return run_counted
+
+    def due(q, k):
+        """The cold loop reached start q on its k-th entry (k >= hot_after):
+        compile it if it is due (not HOT); whether the loop ends there."""
+        if k <= MAX_HOT_AFTER and cache.compile_block(q) is None:
+            return False                    # tried early and not held: cold on
+        return True
 
     def single_cold():
         """singles[pc] of an instruction not compiled yet: counted as cold() counts."""
@@ -1702,7 +1710,8 @@ _TAIL_SLOTS = {
     "results": '"block_stats": cache.stats, "release": cache.release, "block_cache": cache, "configure": configure,',
     "run entry": ("cache.check_bus()\ncache.sync(memory)\n"
                   "if not blocks:\n    blocks[:] = [cold] * 0x10000\n    heat[:] = no_heat()\n    cache.warm()\n"
-                  "    cold_ops[:] = [counted(op) if moves else op for op, moves in zip(base_ops, MOVES_CONTROL)]"),
+                  "    cold_ops[:] = [counting_ops.get(i) or (counted(op) if moves else op)\n"
+                  "                   for i, (op, moves) in enumerate(zip(base_ops, MOVES_CONTROL))]"),
     # a block runs only if it fits before stop (else run_singles): see BlockCache
     "run to stop": "while t < stop:\n    blocks[pc]()",
     "step entry": ("if (hook_lo != hook_hi) is not cache.read_hooks:\n    cache.check_bus()\n"
@@ -1713,17 +1722,63 @@ _TAIL_SLOTS = {
 }
 
 
+# The cold loop's entry count, inside each unprefixed handler that may move
+# control (COUNTING_OPCODES): cold_XX is base_XX with PC kept at its top and
+# this before each of its returns.  Where control moved (PC not 1-4 bytes
+# on from the instruction's), the new PC is a block start and this is an
+# entry of it; if it is due (compiled then: due()) or not cold (HOT), stop
+# = -1 ends the loop at this boundary, as a HALT does.  The prefixes (DD,
+# ED, FD) dispatch to a page and run behind ``counted``, the same count as
+# a wrapper.  Written into the handler, a jump costs no call: ZEXDOC's first
+# 2 M T (nothing compiled) 57.3 ms against 61.3 ms with every opcode
+# wrapped (docs/z80-core.md, "Tiered execution").
+_ENTRY_COUNT = """\
+to_pc = pc
+if not 0 < to_pc - from_pc < 5:
+    entries = heat[to_pc] + 1
+    if entries < hot_after:
+        heat[to_pc] = entries
+    elif due(to_pc, entries):
+        stop = -1"""
+_RETURN_LINE = re.compile(r"( *)return (\w+)")
+
+
+def _counting(code: str) -> str:
+    """A control-moving handler's code (expanded) as its cold variant: PC
+    kept at its top, _ENTRY_COUNT before each ``return``."""
+    out = ["from_pc = pc"]
+    for line in code.split("\n"):
+        m = _RETURN_LINE.fullmatch(line)
+        if m is not None:
+            out += [m[1] + count for count in _ENTRY_COUNT.split("\n")]
+        elif line.lstrip().startswith("return"):
+            raise AssertionError(f"a return the cold variant cannot count before: {line!r}")
+        out.append(line)
+    return "\n".join(out)
+
+
+#: The unprefixed opcodes whose cold handler counts entries itself
+#: (_counting); the prefixes among MOVES_CONTROL run behind ``counted``.
+COUNTING_OPCODES = tuple(op for op in range(256) if MOVES_CONTROL[op] and op not in (0xCB, 0xDD, 0xED, 0xFD))
+
+
+def _handler_def(name: str, mnemonic: str, params: str, code: str) -> str:
+    cells = [cell for cell, pattern in _handlers._CELL_RES if pattern.search(code)]
+    lines = [f"    def {name}({params}):", f"        # {mnemonic}"]
+    if cells:
+        lines.append("        nonlocal " + ", ".join(cells))
+    lines.extend("        " + line for line in code.split("\n"))
+    return "\n".join(lines)
+
+
 def _generate() -> str:
     defs = []
     for (table, opcode), (mnemonic, body, params) in _TEMPLATES.items():
-        name = f"{table}_{opcode:02X}"
-        code = expand_checked(body)
-        cells = [cell for cell, pattern in _handlers._CELL_RES if pattern.search(code)]
-        lines = [f"    def {name}({params}):", f"        # {mnemonic}"]
-        if cells:
-            lines.append("        nonlocal " + ", ".join(cells))
-        lines.extend("        " + line for line in code.split("\n"))
-        defs.append("\n".join(lines))
+        defs.append(_handler_def(f"{table}_{opcode:02X}", mnemonic, params, expand_checked(body)))
+    for opcode in COUNTING_OPCODES:
+        mnemonic, body, params = _TEMPLATES[("base", opcode)]
+        defs.append(_handler_def(f"cold_{opcode:02X}", mnemonic + " (cold: counting entries)", params,
+                                 _counting(expand_checked(body))))
     tables = []
     for table in _handlers._TABLES:
         lines = [f"    {table}_ops = ["]
@@ -1731,6 +1786,9 @@ def _generate() -> str:
             lines.append(f"        {table}_{opcode:02X},  # {opcode:02X} {_TEMPLATES[(table, opcode)][0]}")
         lines.append("    ]")
         tables.append("\n".join(lines))
+    tables.append("    counting_ops = {\n" + "".join(
+        f"        0x{op:02X}: cold_{op:02X},  # {_TEMPLATES[('base', op)][0]}\n" for op in COUNTING_OPCODES)
+        + "    }")
     tail = _handlers.fill_tail(_handlers._CORE_TAIL, _TAIL_SLOTS)
     tail = _tail_timing(expand_checked(tail))
     return "\n".join([_handlers._CORE_HEAD, *defs, *tables, tail]) + "\n"

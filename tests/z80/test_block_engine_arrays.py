@@ -71,6 +71,37 @@ def test_every_wrapped_opcode_has_a_moving_flow_somewhere():
             assert blocks.MOVES_CONTROL[op] is (flow not in (isa.FLOW_NEXT, isa.FLOW_HALT)), hex(op)
 
 
+def test_the_cold_loop_counts_inline_but_behind_a_prefix():
+    # cold_ops: each unprefixed opcode that may move control is its cold_XX
+    # (the count written into the handler), each prefix among them the
+    # counted wrapper, every other opcode its handler as it is
+    assert set(blocks.COUNTING_OPCODES) == {op for op in range(256) if blocks.MOVES_CONTROL[op]} - {0xDD, 0xED, 0xFD}
+    cpu, bus, cache = _stepped_cpu(bytes([0x76]))
+    cpu.run(100)
+    def cell(function, name):
+        return function.__closure__[function.__code__.co_freevars.index(name)].cell_contents
+    cold_ops, base_ops = cell(cache.cold, "cold_ops"), cell(cache.interp_one, "base_ops")
+    for op in range(256):
+        name = cold_ops[op].__name__
+        if op in blocks.COUNTING_OPCODES:
+            assert name == f"cold_{op:02X}", hex(op)
+        elif blocks.MOVES_CONTROL[op]:
+            assert name == "run_counted", hex(op)
+        else:
+            assert cold_ops[op] is base_ops[op], hex(op)
+
+
+def test_a_cold_handler_counts_before_every_return_it_has():
+    code = "if f & 1:\n    pc = wz\n    return 12\npc = (pc + 2) & 0xFFFF\nreturn 7"
+    lines = blocks._counting(code).split("\n")
+    assert lines[0] == "from_pc = pc"
+    count = blocks._ENTRY_COUNT.split("\n")
+    at = [i for i, line in enumerate(lines) if line.strip().startswith("return")]
+    assert [lines[i - len(count):i] for i in at] == [["    " + c for c in count], count]
+    with pytest.raises(AssertionError, match="cannot count before: '    return cb_ops"):
+        blocks._counting("if a:\n    return cb_ops[0]()\nreturn 4")
+
+
 @pytest.mark.parametrize("lo, hi", [(0, 0x10000), (0x4000, 0x10000), (0x3C00, 0x4000), (0, 1),
                                     (0xFFFF, 0x10000), (0x5000, 0x5000)])
 def test_window_arrays_edges(lo, hi):

@@ -472,3 +472,16 @@ def test_a_stretch_weighs_only_its_own_t_states_and_the_cpu_s_count():
     assert _cache(cpu).heat[ORG] == 1 + 100
     cpu.run(2 * 100 * _NOP_PASS)
     assert _cache(cpu).heat[ORG] == 1 + 100 + 1 + 100 + 3400
+
+
+@pytest.mark.parametrize("program, target, counted", [
+    (bytes([0xC3, 0x04, 0x80, 0x00, 0x76]), 0x8004, False),        # JP nn 4 bytes on: not an entry
+    (bytes([0xC3, 0x05, 0x80, 0x00, 0x00, 0x76]), 0x8005, True),   # 5 bytes on: an entry
+    (bytes([0x18, 0x02, 0x00, 0x00, 0x76]), 0x8004, False),        # JR e, 4 bytes on
+    (bytes([0x18, 0x03, 0x00, 0x00, 0x00, 0x76]), 0x8005, True),
+])
+def test_an_unprefixed_jump_counts_only_past_four_bytes_on(program, target, counted):
+    # the inline count (blocks._ENTRY_COUNT) keeps the wrapper's rule
+    cpu, _ = _cpu(program, hot_after=1000)
+    assert cpu.run(1000) == "halt"
+    assert _cache(cpu).heat[target] == int(counted)
