@@ -373,8 +373,10 @@ def parse(source: str) -> list[Stmt]:
     return _parse_body(lines, 0, 0)[0]       # (every line is at 0 or under it: the whole source)
 
 
-#: Lines (and tests) parsed once per process, at most this many of each kept.
-MAX_CACHED_LINES = 1 << 16
+#: Lines (and tests) parsed once per process, at most this many of each kept
+#: (a line is about 1.5 KB with its nodes and summary: 16,384 are about 25 MB;
+#: ZEXDOC's first 33 blocks use 1,285).
+MAX_CACHED_LINES = 1 << 14
 _LINES: dict[str, tuple] = {}
 _TESTS: dict[str, ast.expr] = {}
 _COMPOUND = ("if ", "elif ", "else", "while ", "for ", "with ", "try", "except", "finally", "def ", "class ",
