@@ -265,16 +265,17 @@ class Loop(Stmt):
         return f"Loop({len(self.body)})"
 
 
-def rebuilt(statement: Stmt, bodies: list[list[Stmt]]) -> Stmt:
+def rebuilt(statement: Stmt, bodies: list[list[Stmt]], test: ast.expr | None = None) -> Stmt:
     """``statement`` (an If or a Loop) with its nested bodies replaced by
-    ``bodies``: the statement itself when every body holds the same
-    statements, so what it knows of itself (loads, stores) is kept."""
-    if all(len(new) == len(old) and all(x is y for x, y in zip(new, old))
-           for new, old in zip(bodies, statement.bodies())):
-        return statement
+    ``bodies`` (and an If's test by ``test``, if given): the statement
+    itself when every body holds the same statements and the test is the
+    same node, so what it knows of itself (loads, stores) is kept."""
+    same = all(len(new) == len(old) and all(x is y for x, y in zip(new, old))
+               for new, old in zip(bodies, statement.bodies()))
     if isinstance(statement, If):
-        return If(statement.test, *bodies)
-    return Loop(*bodies)
+        test = statement.test if test is None else test
+        return statement if same and test is statement.test else If(test, *bodies)
+    return statement if same else Loop(*bodies)
 
 
 def _target_node(target) -> ast.expr:

@@ -165,6 +165,11 @@ def test_rebuilt_keeps_a_statement_whose_bodies_are_unchanged():
     assert isinstance(longer, ir.Loop) and len(longer.body) == 2
     shorter = ir.rebuilt(branch, [[], branch.orelse])
     assert shorter is not branch and shorter.body == []
+    # an If's test: the same node keeps it, another one makes a new If
+    assert ir.rebuilt(branch, [branch.body, branch.orelse], branch.test) is branch
+    other = ir.name("b")
+    tested = ir.rebuilt(branch, [branch.body, branch.orelse], other)
+    assert tested is not branch and tested.test is other and tested.body == branch.body
 
 
 def test_compile_function_makes_a_closure_over_the_cells():

@@ -122,9 +122,7 @@ def _walk(body: list[ir.Stmt], facts: Facts):
                 facts = Facts()
             test = fold(statement.test, facts) if _may_fold(statement, facts) else statement.test
             arms = [_walk(arm, facts)[0] for arm in (statement.body, statement.orelse)]
-            same = test is statement.test and all(len(a) == len(b) and all(x is y for x, y in zip(a, b))
-                                                  for a, b in zip(arms, (statement.body, statement.orelse)))
-            out.append(statement if same else ir.If(test, *arms))
+            out.append(ir.rebuilt(statement, arms, test))
             if statement.calls_out:
                 facts = Facts()
             facts.forget(statement.stores)

@@ -136,9 +136,7 @@ def _walk(body: list[ir.Stmt], k: int):
                     inner.append(write_back(k_inner - k))
                 arms.append(inner)
             test = at(statement.test, k)
-            same = test is statement.test and all(len(a) == len(b) and all(x is y for x, y in zip(a, b))
-                                                  for a, b in zip(arms, (statement.body, statement.orelse)))
-            out.append(statement if same else ir.If(test, *arms))
+            out.append(ir.rebuilt(statement, arms, test))
             continue
         if isinstance(statement, ir.Exit):
             if k:
