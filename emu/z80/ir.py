@@ -53,7 +53,6 @@ class Stmt:
 
     def _summarise(self) -> None:
         loads, stores = set(), set()
-        calls = False
         if type(self) is Assign:        # (its targets without the nodes expressions() makes)
             stack = [self.value]
             for target in self.targets:
@@ -65,22 +64,7 @@ class Stmt:
                     stack.append(target)    # memory[ea]: the names it reads
         else:
             stack = list(self.expressions())
-        while stack:                    # ast.walk, without its generators (a block has thousands of nodes)
-            node = stack.pop()
-            kind = type(node)
-            if kind is ast.Name:
-                (stores if type(node.ctx) is ast.Store else loads).add(node.id)
-                continue
-            if kind is ast.Constant:
-                continue
-            if kind is ast.Call and type(node.func) is ast.Name and node.func.id in CALLOUTS:
-                calls = True
-            for field in node._fields:
-                value = getattr(node, field, None)
-                if type(value) is list:
-                    stack.extend(v for v in value if isinstance(v, ast.AST))
-                elif isinstance(value, ast.AST):
-                    stack.append(value)
+        calls = _names_in(stack, loads, stores)
         if type(self) is AugAssign:
             loads.add(self.target)
             stores.add(self.target)
@@ -124,6 +108,48 @@ class Stmt:
     def exits(self) -> bool:
         """Whether a path leaves the block (or goes round its loop) in it."""
         return any(s.exits for body in self.bodies() for s in body)
+
+
+def _names_in(stack: list[ast.AST], loads: set, stores: set) -> bool:
+    """Add the names the nodes on ``stack`` (and under them) read to
+    ``loads`` and assign to ``stores``; whether any calls out of the CPU
+    (CALLOUTS).  ast.walk without its generators (a block has thousands of
+    nodes); ``stack`` is used up."""
+    calls = False
+    while stack:
+        node = stack.pop()
+        kind = type(node)
+        if kind is ast.Name:
+            (stores if type(node.ctx) is ast.Store else loads).add(node.id)
+            continue
+        if kind is ast.Constant:
+            continue
+        if kind is ast.Call and type(node.func) is ast.Name and node.func.id in CALLOUTS:
+            calls = True
+        for field in node._fields:
+            value = getattr(node, field, None)
+            if type(value) is list:
+                stack.extend(v for v in value if isinstance(v, ast.AST))
+            elif isinstance(value, ast.AST):
+                stack.append(value)
+    return calls
+
+
+def expression_summary(expr: ast.expr) -> tuple[frozenset, bool]:
+    """The names an expression mentions and whether it calls out of the CPU,
+    remembered per node (ir.parse gives every use of an ``if`` test the same
+    node; at most MAX_CACHED_LINES kept, then cleared)."""
+    seen = _EXPRESSIONS.get(expr)
+    if seen is None:
+        if len(_EXPRESSIONS) > MAX_CACHED_LINES:
+            _EXPRESSIONS.clear()
+        names: set = set()
+        calls = _names_in([expr], names, names)
+        seen = _EXPRESSIONS[expr] = (frozenset(names), calls)
+    return seen
+
+
+_EXPRESSIONS: dict[ast.expr, tuple[frozenset, bool]] = {}
 
 
 class Assign(Stmt):

@@ -147,6 +147,23 @@ def test_the_line_cache_is_bounded(monkeypatch):
     assert set(ir._LINES) == {"d = 4", "e = 5", "f = 6"}
 
 
+def test_expression_summary_names_and_call_outs(monkeypatch):
+    test = ir.parse("if io_read(port, t) & mask:\n    a = 1")[0].test
+    assert ir.expression_summary(test) == ({"io_read", "port", "t", "mask"}, True)
+    assert ir.expression_summary(ir.parse("if f & 64:\n    a = 1")[0].test) == ({"f"}, False)
+    # a call that is not out of the CPU (a table) is not a call-out
+    assert ir.expression_summary(ast.parse("RRC_A[a](b)", mode="eval").body)[1] is False
+    assert ir.expression_summary(test) is ir.expression_summary(test)      # remembered per node
+    monkeypatch.setattr(ir, "MAX_CACHED_LINES", 1)
+    ir._EXPRESSIONS.clear()
+    nodes = [ir.name(n) for n in "abc"]
+    for node in nodes[:2]:
+        ir.expression_summary(node)
+    assert len(ir._EXPRESSIONS) == 2
+    ir.expression_summary(nodes[2])                 # past the bound: cleared first
+    assert list(ir._EXPRESSIONS) == [nodes[2]]
+
+
 def test_rebuilt_keeps_a_statement_whose_bodies_are_unchanged():
     [branch, loop] = _ir("""
     if a:

@@ -32,7 +32,7 @@ class Facts:
 
     def set_ea(self, ea) -> None:
         self.ea = ea
-        self.ea_names = set() if ea is None else {n.id for n in ast.walk(ea) if isinstance(n, ast.Name)}
+        self.ea_names = frozenset() if ea is None else ir.expression_summary(ea)[0]
 
     def copy(self) -> "Facts":
         return Facts(self.known, self.ea)
@@ -87,19 +87,8 @@ def _may_fold(statement: ir.Stmt, facts: Facts) -> bool:
 
 
 def _callout(expr: ast.expr) -> bool:
-    """Whether an ``if``'s test calls out of the CPU (remembered per test
-    node: ir.parse gives every use of a test the same node)."""
-    seen = _CALLOUT_TESTS.get(expr)
-    if seen is None:
-        if len(_CALLOUT_TESTS) > ir.MAX_CACHED_LINES:
-            _CALLOUT_TESTS.clear()
-        seen = _CALLOUT_TESTS[expr] = any(
-            isinstance(n, ast.Call) and isinstance(n.func, ast.Name) and n.func.id in ir.CALLOUTS
-            for n in ast.walk(expr))
-    return seen
-
-
-_CALLOUT_TESTS: dict[ast.expr, bool] = {}
+    """Whether an ``if``'s test calls out of the CPU."""
+    return ir.expression_summary(expr)[1]
 
 
 def run(body: list[ir.Stmt]) -> list[ir.Stmt]:

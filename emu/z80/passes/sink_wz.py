@@ -30,18 +30,8 @@ def _store(statement: ir.Stmt):
     return None
 
 
-def _names(expr: ast.expr) -> set:
-    names = _NAMES.get(expr)
-    if names is None:
-        if len(_NAMES) > ir.MAX_CACHED_LINES:
-            _NAMES.clear()
-        names = _NAMES[expr] = frozenset(n.id for n in ast.walk(expr) if isinstance(n, ast.Name))
-    return names
-
-
-# the names an if's test reads, per test node (ir.parse gives every use of
-# a test the same node)
-_NAMES: dict[ast.expr, frozenset] = {}
+def _names(expr: ast.expr) -> frozenset:
+    return ir.expression_summary(expr)[0]
 
 
 def _copy(body: list[ir.Stmt], owned: dict, start: int = 0) -> None:
