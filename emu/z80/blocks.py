@@ -1556,6 +1556,27 @@ class BlockCache:
                 else sum(1 for h in self.smc_hits if h >= VOLATILE_AFTER)}
 
 
+# The cold loop's entry count, inside each unprefixed handler that may move
+# control (COUNTING_OPCODES): cold_XX is base_XX with PC kept at its top and
+# this before each of its returns.  Where control moved (PC not 1-4 bytes
+# on from the instruction's), the new PC is a block start and this is an
+# entry of it; if it is due (compiled then: due()) or not cold (HOT), stop
+# = -1 ends the loop at this boundary, as a HALT does.  The prefixes (DD,
+# ED, FD) dispatch to a page and run behind ``counted``, a wrapper with
+# this same count in it (_BLOCK_CORE's "#@ entry count").  Written into the handler, a jump costs no call: ZEXDOC's first
+# 2 M T (nothing compiled) 57.3 ms against 61.3 ms with every opcode
+# wrapped (docs/z80-core.md, "Tiered execution").
+_ENTRY_COUNT = """\
+to_pc = pc
+if not 0 < to_pc - from_pc < 5:
+    entries = heat[to_pc] + 1
+    if entries < hot_after:
+        heat[to_pc] = entries
+    elif due(to_pc, entries):
+        stop = -1"""
+_RETURN_LINE = re.compile(r"( *)return (\w+)")
+
+
 # ---------------------------------------------------------------------------
 # The block engine's core: the closure core with checked writes, in the
 # core's frame (emu/z80/core.py: run() and step(), one instruction-boundary
@@ -1647,18 +1668,9 @@ _BLOCK_CORE = '''
         (stop = -1, as a HALT does): run() calls blocks[PC]."""
         def run_counted():
             nonlocal stop
-            p = pc
+            from_pc = pc
             n = handler()
-            q = pc
-            if not 0 < q - p < 5:
-                k = heat[q] + 1
-                if k < hot_after:
-                    heat[q] = k
-                else:
-                    if k <= MAX_HOT_AFTER:      # due, not HOT: compile it (heat[q] HOT then)
-                        if cache.compile_block(q) is None:
-                            return n        # tried early and not held: cold on
-                    stop = -1
+            #@ entry count
             return n
         return run_counted
 
@@ -1703,7 +1715,8 @@ _CELL_HOLDER = "def cell_holder():\n    nonlocal {names}\n\n" \
 # step(), the instruction-boundary logic, are written once there; the
 # closure engine's slots are handlers._TAIL_SLOTS).
 _TAIL_SLOTS = {
-    "engine parts": textwrap.dedent(_BLOCK_CORE).strip("\n") + "\n\n"
+    "engine parts": textwrap.dedent(_BLOCK_CORE).strip("\n").replace(
+        "        #@ entry count", textwrap.indent(_ENTRY_COUNT, " " * 8)) + "\n\n"
                     + _CELL_HOLDER.format(names=", ".join(sorted(_BLOCK_CELLS))),
     "bus refreshed": "if (write_floor, write_ceiling) != cache.window:\n"
                      "    cache.set_window(write_floor, write_ceiling)",
@@ -1722,25 +1735,6 @@ _TAIL_SLOTS = {
 }
 
 
-# The cold loop's entry count, inside each unprefixed handler that may move
-# control (COUNTING_OPCODES): cold_XX is base_XX with PC kept at its top and
-# this before each of its returns.  Where control moved (PC not 1-4 bytes
-# on from the instruction's), the new PC is a block start and this is an
-# entry of it; if it is due (compiled then: due()) or not cold (HOT), stop
-# = -1 ends the loop at this boundary, as a HALT does.  The prefixes (DD,
-# ED, FD) dispatch to a page and run behind ``counted``, the same count as
-# a wrapper.  Written into the handler, a jump costs no call: ZEXDOC's first
-# 2 M T (nothing compiled) 57.3 ms against 61.3 ms with every opcode
-# wrapped (docs/z80-core.md, "Tiered execution").
-_ENTRY_COUNT = """\
-to_pc = pc
-if not 0 < to_pc - from_pc < 5:
-    entries = heat[to_pc] + 1
-    if entries < hot_after:
-        heat[to_pc] = entries
-    elif due(to_pc, entries):
-        stop = -1"""
-_RETURN_LINE = re.compile(r"( *)return (\w+)")
 
 
 def _counting(code: str) -> str:
