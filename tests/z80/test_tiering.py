@@ -48,12 +48,13 @@ class _Bus(FlatBus):
             self.cpu.request_stop()
 
 
-def _cpu(program: bytes, engine: str = "blocks", hot_after: int | None = None, bus=None):
+def _cpu(program: bytes, engine: str = "blocks", hot_after: int | None = None, bus=None, options=None):
     bus = bus if bus is not None else _Bus()
     bus.memory[ORG:ORG + len(program)] = program
     bus.memory[0x38:0x3A] = bytes([0xFB, 0xC9])     # IM 1: EI / RET
     bus.memory[0x66:0x68] = bytes([0xED, 0x45])     # NMI: RETN
-    options = _options(hot_after) if hot_after is not None else None
+    if hot_after is not None:
+        options = _options(hot_after)
     cpu = bus.cpu = Z80(bus, engine=engine, block_options=options)
     cpu.set_state({"pc": ORG, "sp": STACK, "a": 0, "im": 1, "tstates": 0})
     return cpu, bus
@@ -394,11 +395,7 @@ def _weighing(hot_after: int, hot_tstates: int, weigh_after: int) -> blocks.Bloc
 
 
 def _nop_loop(options: blocks.BlockOptions):
-    bus = _Bus()
-    bus.memory[ORG:ORG + len(_NOP_LOOP)] = _NOP_LOOP
-    cpu = Z80(bus, engine="blocks", block_options=options)
-    cpu.set_state({"pc": ORG, "sp": STACK, "tstates": 0})
-    return cpu
+    return _cpu(_NOP_LOOP, options=options)[0]
 
 
 def test_the_t_states_per_entry_come_from_hot_tstates_and_hot_after():
@@ -456,10 +453,8 @@ def test_a_stretch_weighs_only_its_own_t_states_and_the_cpu_s_count():
     loop = bytes([0x00] * 6 + [0xC3, 0x00, 0x90])
     for weigh_after, weighed in ((0, 3400), (10 ** 9, 0)):
         bus = _Bus()
-        bus.memory[ORG:ORG + 4] = program
         bus.memory[0x9000:0x9000 + len(loop)] = loop
-        cpu = Z80(bus, engine="blocks", block_options=_weighing(60_000, 60_000, weigh_after))
-        cpu.set_state({"pc": ORG, "sp": STACK, "tstates": 0})
+        cpu, _ = _cpu(program, bus=bus, options=_weighing(60_000, 60_000, weigh_after))
         cpu.run(0)                                   # (the cache's tables are made at the first run)
         _cache(cpu).compile_block(ORG)
         cpu.run(14 + 100 * _NOP_PASS)
