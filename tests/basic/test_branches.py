@@ -14,11 +14,7 @@ from emu.basic.values import Dbl
 from emu.common.errors import UserError
 from emu.minimover.basic_runner import repl
 
-
-def run(src, inputs=(), **kw):
-    it = Interpreter(inputs=list(inputs), **kw)
-    it.load_text(src)
-    return it.run()
+from .helpers import run
 
 
 def out(src, **kw):

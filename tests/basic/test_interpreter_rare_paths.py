@@ -8,11 +8,7 @@ from emu.basic import Interpreter
 from emu.basic import interpreter as interpreter_module
 from emu.minimover.basic_arm import open_host
 
-
-def run(src, inputs=(), **kw):
-    it = Interpreter(inputs=list(inputs), **kw)
-    it.load_text(src)
-    return it.run()
+from .helpers import run
 
 
 def out(src, inputs=()):

@@ -8,11 +8,7 @@ from emu.basic import Interpreter
 from emu.basic.interpreter import FREE_BYTES, OUTPUT_CAP
 from emu.basic.tokens import crunch
 
-
-def run(src, inputs=(), **kw):
-    it = Interpreter(inputs=list(inputs), **kw)
-    it.load_text(src)
-    return it.run()
+from .helpers import run
 
 
 def out(src, inputs=()):

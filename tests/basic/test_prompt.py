@@ -3,19 +3,10 @@ driven by scripted lines; and ``mm5 basic``'s streaming, INPUT and Ctrl-C."""
 
 import io
 
-from emu.basic import Interpreter
 from emu.basic.editor import edit_line
 from emu.cli import main
-from emu.minimover.basic_runner import repl
 
-
-def session(lines, program="", **kw):
-    it = Interpreter(**kw)
-    if program:
-        it.load_text(program)
-    stdout = io.StringIO()
-    assert repl(it, io.StringIO("".join(line + "\n" for line in lines)), stdout) == 0
-    return it, stdout.getvalue()
+from .helpers import session
 
 
 def test_goto_typed_directly_runs_from_the_line_without_clear_and_stops():

@@ -9,14 +9,7 @@ from emu.basic import Interpreter
 from emu.basic.prompt import Prompt
 from emu.minimover.basic_runner import repl
 
-
-def session(lines, program=""):
-    it = Interpreter()
-    if program:
-        it.load_text(program)
-    stdout = io.StringIO()
-    assert repl(it, io.StringIO("".join(line + "\n" for line in lines)), stdout) == 0
-    return it, stdout.getvalue()
+from .helpers import session
 
 
 def test_llist_with_a_bad_range_is_a_syntax_error_then_ready():
