@@ -310,6 +310,43 @@ def test_not_checkable_needs_no_check(tmp_path):
     assert c.kind == "not-checkable" and c.reason == "r"
 
 
+@pytest.mark.parametrize("change, message", [
+    (lambda t: t.replace('"compare"', '"maybe"'),
+     "claim 1 (a): kind 'maybe': choose compare, input, not-checkable"),
+    (lambda t: t.replace('"period_at"', '"no_such"'), "claim 1 (a): no check named 'no_such'"),
+    (lambda t: t + "holds_within = -1\n",
+     "claim 1 (a): holds_within -1 is not a tolerance (a number >= 0)"),
+    (lambda t: t.replace("manual = 1.2\n", ""),
+     "claim 1 (a): the manual's figure (manual) is missing"),
+])
+def test_a_fields_message_names_the_file_the_entry_and_its_id(tmp_path, change, message):
+    path = tmp_path / "c.toml"
+    path.write_text(change(GOOD))
+    with pytest.raises(UserError) as err:
+        cl.load_claims(str(path))
+    assert str(err.value) == f"{path}: {message}"
+
+
+class _Resource:
+    """importlib.resources' Traversable for package data inside a zip: it
+    reads its text, and is no os.PathLike."""
+
+    def __init__(self, text: str) -> None:
+        self.text = text
+
+    def read_text(self, encoding: str = "utf-8") -> str:
+        return self.text
+
+
+def test_the_package_file_is_read_where_it_is_no_file_path(monkeypatch):
+    monkeypatch.setattr(cl, "default_path", lambda: _Resource(GOOD))
+    [claim] = cl.load_claims()
+    assert claim.id == "a" and claim.manual == 1.2 and claim.args == {"delay": 0}
+    monkeypatch.setattr(cl, "default_path", lambda: _Resource("x = ["))
+    with pytest.raises(UserError, match=r"^emu/minimover/claims\.toml: not a claims file"):
+        cl.load_claims()
+
+
 def test_unreadable_files(tmp_path):
     with pytest.raises(UserError, match=r"missing.toml: cannot read the claims file"):
         cl.load_claims(str(tmp_path / "missing.toml"))
