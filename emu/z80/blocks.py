@@ -1306,12 +1306,12 @@ class BlockCache:
         self.invalidations = 0
         self.flushes = 0
 
-    def bind(self, holder, single_miss, interp_one, cold) -> None:
+    def bind(self, holder, interp_one, cold) -> None:
         """``holder``: a function of the core that names every cell a block
         may use (_CELL_HOLDER); ``cells`` is made from it when first needed
         (a CPU that only steps never needs it)."""
         self._holder, self._cells = holder, None
-        self.single_miss, self.interp_one = single_miss, interp_one
+        self.interp_one = interp_one
         self.cold = cold                     # blocks[start] of a start not compiled yet
 
     @property
@@ -1544,7 +1544,7 @@ class BlockCache:
         """Break the reference cycles through the cache (the CPU is going
         away), so the CPU is freed without waiting for the cyclic collector."""
         self._holder, self._cells = None, {}
-        self.single_miss = self.interp_one = self.cold = None
+        self.interp_one = self.cold = None
         self.blocks.clear()
         self.singles.clear()
 
@@ -1615,9 +1615,6 @@ _BLOCK_CORE = '''
         nonlocal r, t
         r += 1
         t += base_ops[memory[pc]]()
-
-    def single_miss():
-        cache.compile_single(pc)()
 
     # ---- tiering (BlockOptions.hot_after): cold code on the handlers
     heat = array("H")                      # entries of each block start not compiled yet
@@ -1709,7 +1706,7 @@ _BLOCK_CORE = '''
 
 # Where the cells of the core a block may use are bound to the cache.
 _CELL_HOLDER = "def cell_holder():\n    nonlocal {names}\n\n" \
-    "cache.bind(cell_holder, single_miss, interp_one, cold)\n"
+    "cache.bind(cell_holder, interp_one, cold)\n"
 
 # The block engine's slots of the core's frame (emu/z80/core.py: run() and
 # step(), the instruction-boundary logic, are written once there; the
