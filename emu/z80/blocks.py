@@ -1720,6 +1720,7 @@ _TAIL_SLOTS = {
     "results": '"block_stats": cache.stats, "release": cache.release, "block_cache": cache, "configure": configure,',
     "run entry": ("cache.check_bus()\ncache.sync(memory)\n"
                   "if not blocks:\n    blocks[:] = [cold] * 0x10000\n    heat[:] = no_heat()\n    cache.warm()\n"
+                  "    counting_ops = make_counting_ops()\n"
                   "    cold_ops[:] = [counting_ops.get(i) or (counted(op) if moves else op)\n"
                   "                   for i, (op, moves) in enumerate(zip(base_ops, MOVES_CONTROL))]"),
     # a block runs only if it fits before stop (else run_singles): see BlockCache
@@ -1766,10 +1767,17 @@ def _generate() -> str:
     defs = []
     for (table, opcode), (mnemonic, body, params) in _TEMPLATES.items():
         defs.append(_handler_def(f"{table}_{opcode:02X}", mnemonic, params, expand_checked(body)))
+    # the cold handlers are made by the first run() (make_counting_ops): a
+    # CPU that only steps (SingleStepTests: a CPU per instruction) makes none
+    counting = ["    def make_counting_ops():"]
     for opcode in COUNTING_OPCODES:
         mnemonic, body, params = _TEMPLATES[("base", opcode)]
-        defs.append(_handler_def(f"cold_{opcode:02X}", mnemonic + " (cold: counting entries)", params,
-                                 _counting(expand_checked(body))))
+        counting.append(textwrap.indent(_handler_def(f"cold_{opcode:02X}", mnemonic + " (cold: counting entries)",
+                                                     params, _counting(expand_checked(body))), "    "))
+    counting.append("        return {\n" + "".join(
+        f"            0x{op:02X}: cold_{op:02X},  # {_TEMPLATES[('base', op)][0]}\n" for op in COUNTING_OPCODES)
+        + "        }")
+    defs.append("\n".join(counting))
     tables = []
     for table in _handlers._TABLES:
         lines = [f"    {table}_ops = ["]
@@ -1777,9 +1785,6 @@ def _generate() -> str:
             lines.append(f"        {table}_{opcode:02X},  # {opcode:02X} {_TEMPLATES[(table, opcode)][0]}")
         lines.append("    ]")
         tables.append("\n".join(lines))
-    tables.append("    counting_ops = {\n" + "".join(
-        f"        0x{op:02X}: cold_{op:02X},  # {_TEMPLATES[('base', op)][0]}\n" for op in COUNTING_OPCODES)
-        + "    }")
     tail = _handlers.fill_tail(_handlers._CORE_TAIL, _TAIL_SLOTS)
     tail = _tail_timing(expand_checked(tail))
     return "\n".join([_handlers._CORE_HEAD, *defs, *tables, tail]) + "\n"
