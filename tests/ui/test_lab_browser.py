@@ -84,7 +84,10 @@ def test_breakpoint_on_the_out_line_run_step_lamp_and_arm(page, lab_server, tmp_
 
 
 def test_tabs_reload_and_a_closed_tab_share_one_state(browser, lab_server):
-    url, server = lab_server(Session.for_step(50, [200, 30]))
+    # a move long enough (2000 steps: 320 slices of 30,000 T) that the other
+    # tab, polling every 700 ms, sees the run going on: 200 steps ran in 33
+    # slices, a few hundred ms at full speed, and a loaded CI machine missed it
+    url, server = lab_server(Session.for_step(50, [2000, 30]))
     first, second = browser.new_page(), browser.new_page()
     for p in (first, second):
         p.goto(page_url(server))
