@@ -280,7 +280,7 @@ _POP = re.compile(r"POP\((\w+)\)")
 _POP2 = re.compile(r"POP2\((\w+), (\w+)\)")
 
 
-def expand_checked(body: str, read_hooks: bool = True) -> str:
+def expand_checked(body: str, read_hooks: bool = True, lookups: bool = True) -> str:
     """``handlers._expand`` with WRITE/PUSH/PUSH2 stored directly only where
     ``direct`` says so (the bus's direct window, less every byte compiled
     code was built from: BlockCache keeps it); any other write goes through
@@ -288,7 +288,9 @@ def expand_checked(body: str, read_hooks: bool = True) -> str:
     compiled code at the written address (``invalidate`` sets ``stop`` to -1).  With
     ``read_hooks`` False (the bus has no hooked read range, as when the block
     was compiled: BlockCache.check_bus) a data read is ``memory[addr]``, so
-    it calls nothing out of the CPU."""
+    it calls nothing out of the CPU.  ``lookups``: 16-bit wraps as table
+    lookups (handlers._expand), for a handler; a block's instruction is
+    expanded without (its PC a literal, the arithmetic folds: _fold)."""
     out = []
     for line in body.strip("\n").split("\n"):
         indent = line[: len(line) - len(line.lstrip())]
@@ -297,12 +299,12 @@ def expand_checked(body: str, read_hooks: bool = True) -> str:
             m = _POP.fullmatch(stripped)
             m2 = _POP2.fullmatch(stripped)
             if m or m2:
-                high = "memory[(sp + 1) & 0xFFFF]"
+                high = "memory[WRAP(sp + 1)]"
                 if m:
                     out.append(f"{indent}{m[1]} = memory[sp] | {high} << 8")
                 else:
                     out += [f"{indent}{m2[2]} = memory[sp]", f"{indent}{m2[1]} = {high}"]
-                out.append(f"{indent}sp = (sp + 2) & 0xFFFF")
+                out.append(f"{indent}sp = WRAP(sp + 2)")
                 continue
             line = _READ.sub(r"memory[\1]", line)
             stripped = line.strip()
@@ -321,16 +323,16 @@ def expand_checked(body: str, read_hooks: bool = True) -> str:
             high, low = m.groups()
             # direct2[x] is direct[x] and direct[x + 1]; direct2[FFFFH] is 0,
             # so SP = FFFFH (a wrap) takes the slow path
-            out += [f"{indent}sp = (sp - 2) & 0xFFFF",
+            out += [f"{indent}sp = WRAP(sp - 2)",
                     f"{indent}if direct2[sp]:",
                     f"{indent}    memory[sp + 1] = {high}",
                     f"{indent}    memory[sp] = {low}",
                     f"{indent}else:",
-                    f"{indent}    write_slow((sp + 1) & 0xFFFF, {high})",
+                    f"{indent}    write_slow(WRAP(sp + 1), {high})",
                     f"{indent}    write_slow(sp, {low})"]
             continue
         out.append(line)
-    return _handlers._expand("\n".join(out))
+    return _handlers._expand("\n".join(out), lookups)
 
 
 # ---------------------------------------------------------------------------
@@ -471,7 +473,7 @@ def _decode(memory, addr: int, read_hooks: bool) -> Instruction:
     if table == "base" and base == addr:
         ins.mnemonic = _mnemonic
     # expand macros and put PC in as a literal, fragment by fragment
-    ins.frags = [(_fold(_PC_READ.sub(str(b), expand_checked(t, read_hooks))), off)
+    ins.frags = [(_fold(_PC_READ.sub(str(b), expand_checked(t, read_hooks, lookups=False))), off)
                  for t, b, off in ins.frags]
     last = ins.frags[-1][0]
     ins.text = "\n".join(t for t, _ in ins.frags)

@@ -98,7 +98,7 @@ def build(bus):
             return NMI_TSTATES
         iff1 = iff2 = 0
         if im == 0:
-            pc = (pc - 1) & 0xFFFF
+            pc = WRAP(pc - 1)
             return base_ops[int_data & 0xFF]() + IM0_EXTRA_TSTATES
         PUSH(pc)
         if im == 2:

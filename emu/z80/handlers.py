@@ -90,8 +90,9 @@ _CELL_RES = [(name, re.compile(r"(?<![\w.])" + name + r"\b")) for name in _CELLS
 _TABLES = ("base", "cb", "ed", "ix", "iy", "ixcb", "iycb")
 
 
-def _expand(body: str) -> str:
-    """Expand the template macros into plain Python.
+def _expand(body: str, lookups: bool = True) -> str:
+    """Expand the template macros into plain Python (``lookups``: WRAP as
+    a table lookup, for a per-instruction handler; else as arithmetic).
 
     Line macros (must stand alone on a line):
       WRITE(addr, value)  memory write honouring bus.write_floor/write_ceiling (addr: a name)
@@ -104,6 +105,7 @@ def _expand(body: str) -> str:
       ARG(n)        the byte at PC+n (operand fetch, never hooked)
       ARG16(n)      the little-endian word at PC+n
       DISP(n)       the signed displacement byte at PC+n
+      WRAP(x + n)   x + n (or x - n) mod 10000h, x a name (WRAP_TABLES)
       NEXT(n)       statement: PC += n
       FLAGS_WRITTEN statement: this instruction wrote F (the Q latch)
     """
@@ -125,12 +127,12 @@ def _expand(body: str) -> str:
         if m:
             # fast path: both bytes in the direct window, no wrap at FFFFh (ceiling <= 10000h)
             high, low = m.groups()
-            out.append(f"{indent}sp = (sp - 2) & 0xFFFF")
+            out.append(f"{indent}sp = WRAP(sp - 2)")
             out.append(f"{indent}if write_floor <= sp < write_ceiling - 1:")
             out.append(f"{indent}    memory[sp + 1] = {high}")
             out.append(f"{indent}    memory[sp] = {low}")
             out.append(f"{indent}else:")
-            out.append(f"{indent}    s1 = (sp + 1) & 0xFFFF")
+            out.append(f"{indent}    s1 = WRAP(sp + 1)")
             out.append(f"{indent}    if write_floor <= s1 < write_ceiling: memory[s1] = {high}")
             out.append(f"{indent}    else: bus_write(s1, {high})")
             out.append(f"{indent}    if write_floor <= sp < write_ceiling: memory[sp] = {low}")
@@ -147,25 +149,52 @@ def _expand(body: str) -> str:
                 out.append(f"{indent}    {m2.group(2)} = memory[sp]")
                 out.append(f"{indent}    {m2.group(1)} = memory[sp + 1]")
             out.append(f"{indent}else:")
-            out.append(f"{indent}    s1 = (sp + 1) & 0xFFFF")
+            out.append(f"{indent}    s1 = WRAP(sp + 1)")
             if m:
                 out.append(f"{indent}    {m.group(1)} = READ(sp) | READ(s1) << 8")
             else:
                 out.append(f"{indent}    {m2.group(2)} = READ(sp)")
                 out.append(f"{indent}    {m2.group(1)} = READ(s1)")
-            out.append(f"{indent}sp = (sp + 2) & 0xFFFF")
+            out.append(f"{indent}sp = WRAP(sp + 2)")
             continue
         out.append(line)
     text = "\n".join(out)
     text = re.sub(r"READ\((\w+)\)", r"(bus_read(\1) if \1 < hook_hi and \1 >= hook_lo else memory[\1])", text)
     text = re.sub(r"ARG16\((\d+)\)",
-                  lambda m: f"(memory[(pc + {m.group(1)}) & 0xFFFF] | memory[(pc + {int(m.group(1)) + 1}) & 0xFFFF] << 8)",
+                  lambda m: f"(memory[WRAP(pc + {m.group(1)})] | memory[WRAP(pc + {int(m.group(1)) + 1})] << 8)",
                   text)
-    text = re.sub(r"ARG\((\d+)\)", r"memory[(pc + \1) & 0xFFFF]", text)
-    text = re.sub(r"DISP\((\d+)\)", r"((memory[(pc + \1) & 0xFFFF] ^ 0x80) - 0x80)", text)
-    text = re.sub(r"NEXT\((\d+)\)", r"pc = (pc + \1) & 0xFFFF", text)
+    text = re.sub(r"ARG\((\d+)\)", r"memory[WRAP(pc + \1)]", text)
+    text = re.sub(r"DISP\((\d+)\)", r"((memory[WRAP(pc + \1)] ^ 0x80) - 0x80)", text)
+    text = re.sub(r"NEXT\((\d+)\)", r"pc = WRAP(pc + \1)", text)
     text = text.replace("FLAGS_WRITTEN", "q_at = r")
+    text = _WRAP.sub(_wrap_lookup if lookups else r"(\1 \2 \3) & 0xFFFF", text)
+    if "WRAP(" in text:
+        raise AssertionError(f"a WRAP that is not WRAP(name + n) or WRAP(name - n): {text!r}")
     return text
+
+
+# 16-bit wraps (the WRAP macro) as lookups.  WRAP(x + n) is x + n mod
+# 10000h.  The per-instruction handlers (the closure engine, and the block
+# engine's cold tier) run it as PLUSn[x], an item of a tuple of the 65,536
+# words rotated by n: the item is an int made once, where (x + n) & 0xFFFF
+# makes two new ones (CPython keeps only -5..256).  Every instruction moves
+# PC so: on ZEXDOC's first 2 M T-states the closure engine takes 18% less
+# time (docs/z80-core.md, "Wraps as lookups").  The block compiler keeps the
+# arithmetic (expand_checked(lookups=False)): with PC a literal there it
+# folds to a constant.
+_WORDS = tuple(range(0x10000))
+WRAP_TABLES: dict[str, tuple] = {
+    **{f"PLUS{n}": _WORDS[n:] + _WORDS[:n] for n in (1, 2, 3, 4)},
+    **{f"MINUS{n}": _WORDS[-n:] + _WORDS[:-n] for n in (1, 2)},
+}
+_WRAP = re.compile(r"WRAP\((\w+) ([+-]) (\d+)\)")
+
+
+def _wrap_lookup(m: re.Match) -> str:
+    table = f"{'PLUS' if m[2] == '+' else 'MINUS'}{m[3]}"
+    if table not in WRAP_TABLES:
+        raise AssertionError(f"no wrap table for {m[0]}: add {table} to WRAP_TABLES")
+    return f"{table}[{m[1]}]"
 
 
 @dataclass(frozen=True)
@@ -284,14 +313,14 @@ def _store_word(reg: _R16) -> str:
     else:
         low, high = "v & 0xFF", "v >> 8"
         prologue = f"v = {reg.get}\n"
-    return f"{prologue}WRITE(ea, {low})\nwz = (ea + 1) & 0xFFFF\nWRITE(wz, {high})"
+    return f"{prologue}WRITE(ea, {low})\nwz = WRAP(ea + 1)\nWRITE(wz, {high})"
 
 
 def _load_word(reg: _R16) -> str:
     """Load reg from ea, WZ = ea+1: LD rr,(nn)."""
     if reg.hi:
-        return f"{reg.lo} = READ(ea)\nwz = (ea + 1) & 0xFFFF\n{reg.hi} = READ(wz)"
-    return f"v = READ(ea)\nwz = (ea + 1) & 0xFFFF\nv |= READ(wz) << 8\n{reg.put('v')}"
+        return f"{reg.lo} = READ(ea)\nwz = WRAP(ea + 1)\n{reg.hi} = READ(wz)"
+    return f"v = READ(ea)\nwz = WRAP(ea + 1)\nv |= READ(wz) << 8\n{reg.put('v')}"
 
 
 _A = _R8("A", "a", "a = {}")
@@ -397,12 +426,12 @@ def _gen_loads(src: _Source, ctx: _Ctx) -> None:
         return
     for opcode, pair in ((0x0A, _BC), (0x1A, _DE)):
         src.handler("base", opcode, f"LD A,({pair.name})",
-                    f"ea = {pair.get}\na = READ(ea)\nwz = (ea + 1) & 0xFFFF\nNEXT(1)\nreturn TSTATES")
+                    f"ea = {pair.get}\na = READ(ea)\nwz = WRAP(ea + 1)\nNEXT(1)\nreturn TSTATES")
     for opcode, pair in ((0x02, _BC), (0x12, _DE)):
         src.handler("base", opcode, f"LD ({pair.name}),A",
                     f"ea = {pair.get}\nWRITE(ea, a)\nwz = a << 8 | ((ea + 1) & 0xFF)\nNEXT(1)\nreturn TSTATES")
     src.handler("base", 0x3A, "LD A,(nn)",
-                "ea = ARG16(1)\na = READ(ea)\nwz = (ea + 1) & 0xFFFF\nNEXT(3)\nreturn TSTATES")
+                "ea = ARG16(1)\na = READ(ea)\nwz = WRAP(ea + 1)\nNEXT(3)\nreturn TSTATES")
     src.handler("base", 0x32, "LD (nn),A",
                 "ea = ARG16(1)\nWRITE(ea, a)\nwz = a << 8 | ((ea + 1) & 0xFF)\nNEXT(3)\nreturn TSTATES")
 
@@ -451,7 +480,7 @@ def _gen_loads16(src: _Source, ctx: _Ctx) -> None:
         src.handler(ctx.table, 0xC1 | qq << 4, ctx.prefix + f"POP {pair.name}",
                     f"{pop}\nNEXT({p + 1})\nreturn TSTATES")
     src.handler(ctx.table, 0xE3, ctx.prefix + f"EX (SP),{hl.name}",
-                f"s1 = (sp + 1) & 0xFFFF\nv = READ(sp) | READ(s1) << 8\nold = {hl.get}\n"
+                f"s1 = WRAP(sp + 1)\nv = READ(sp) | READ(s1) << 8\nold = {hl.get}\n"
                 f"WRITE(s1, old >> 8)\nWRITE(sp, old & 0xFF)\nwz = v\n{hl.put('v')}\nNEXT({p + 1})\nreturn TSTATES")
 
 
@@ -548,7 +577,7 @@ def _gen_incdec(src: _Source, ctx: _Ctx) -> None:
             dec = f"if {lo}: {lo} -= 1\nelse:\n    {lo} = 0xFF\n    {hi} = ({hi} - 1) & 0xFF"
         else:
             reg = pair.get
-            inc, dec = f"{reg} = ({reg} + 1) & 0xFFFF", f"{reg} = ({reg} - 1) & 0xFFFF"
+            inc, dec = f"{reg} = WRAP({reg} + 1)", f"{reg} = WRAP({reg} - 1)"
         src.handler(ctx.table, 0x03 | pp << 4, ctx.prefix + f"INC {pair.name}",
                     f"{inc}\nNEXT({p + 1})\nreturn TSTATES")
         src.handler(ctx.table, 0x0B | pp << 4, ctx.prefix + f"DEC {pair.name}",
@@ -563,7 +592,7 @@ def _gen_add16(src: _Source, ctx: _Ctx) -> None:
     hl = ctx.hl
     store = f"{hl.hi} = (v >> 8) & 0xFF\n{hl.lo} = v & 0xFF" if hl.hi else f"{hl.get} = v & 0xFFFF"
     for pp, pair in enumerate(ctx.rp):
-        body = (f"x = {hl.get}\ny = {pair.get}\nv = x + y\nwz = (x + 1) & 0xFFFF\n"
+        body = (f"x = {hl.get}\ny = {pair.get}\nv = x + y\nwz = WRAP(x + 1)\n"
                 f"f = (f & 0xC4) | ((v >> 8) & 0x28) | (((x ^ y ^ v) >> 8) & 0x10) | (v >> 16)\n"
                 f"{store}\nFLAGS_WRITTEN\nNEXT({p + 1})\nreturn TSTATES")
         src.handler(ctx.table, 0x09 | pp << 4, ctx.prefix + f"ADD {hl.name},{pair.name}", body)
@@ -635,7 +664,7 @@ def _gen_jumps(src: _Source, ctx: _Ctx) -> None:
     src.handler("base", 0x18, "JR e", "pc = wz = (pc + 2 + DISP(1)) & 0xFFFF\nreturn TSTATES")
     src.handler("base", 0x10, "DJNZ e",
                 "b = (b - 1) & 0xFF\nif b:\n    pc = wz = (pc + 2 + DISP(1)) & 0xFFFF\n    return TSTATES_TAKEN\nNEXT(2)\nreturn TSTATES")
-    src.handler("base", 0xCD, "CALL nn", "wz = ARG16(1)\nPUSH((pc + 3) & 0xFFFF)\npc = wz\nreturn TSTATES")
+    src.handler("base", 0xCD, "CALL nn", "wz = ARG16(1)\nPUSH(WRAP(pc + 3))\npc = wz\nreturn TSTATES")
     src.handler("base", 0xC9, "RET", "POP(v)\npc = wz = v\nreturn TSTATES")
     for ccc, (cname, test) in enumerate(_CONDITIONS):
         src.handler("base", 0xC2 | ccc << 3, f"JP {cname},nn",
@@ -644,12 +673,12 @@ def _gen_jumps(src: _Source, ctx: _Ctx) -> None:
             src.handler("base", 0x20 | ccc << 3, f"JR {cname},e",
                         f"if {test}:\n    pc = wz = (pc + 2 + DISP(1)) & 0xFFFF\n    return TSTATES_TAKEN\nNEXT(2)\nreturn TSTATES")
         src.handler("base", 0xC4 | ccc << 3, f"CALL {cname},nn",
-                    f"wz = ARG16(1)\nif {test}:\n    PUSH((pc + 3) & 0xFFFF)\n    pc = wz\n    return TSTATES_TAKEN\nNEXT(3)\nreturn TSTATES")
+                    f"wz = ARG16(1)\nif {test}:\n    PUSH(WRAP(pc + 3))\n    pc = wz\n    return TSTATES_TAKEN\nNEXT(3)\nreturn TSTATES")
         src.handler("base", 0xC0 | ccc << 3, f"RET {cname}",
                     f"if {test}:\n    POP(v)\n    pc = wz = v\n    return TSTATES_TAKEN\nNEXT(1)\nreturn TSTATES")
     for ppp in range(8):
         src.handler("base", 0xC7 | ppp << 3, f"RST {ppp * 8:02X}H",
-                    f"PUSH((pc + 1) & 0xFFFF)\npc = wz = {ppp * 8}\nreturn TSTATES")
+                    f"PUSH(WRAP(pc + 1))\npc = wz = {ppp * 8}\nreturn TSTATES")
 
 
 def _gen_io_base(src: _Source) -> None:
@@ -660,7 +689,7 @@ def _gen_io_base(src: _Source) -> None:
     src.handler("base", 0xD3, "OUT (n),A",
                 "n = ARG(1)\nio_write(a << 8 | n, a, t_base + t + IO_AT)\nwz = a << 8 | ((n + 1) & 0xFF)\nNEXT(2)\nreturn TSTATES")
     src.handler("base", 0xDB, "IN A,(n)",
-                "port = a << 8 | ARG(1)\na = io_read(port, t_base + t + IO_AT) & 0xFF\nwz = (port + 1) & 0xFFFF\nNEXT(2)\nreturn TSTATES")
+                "port = a << 8 | ARG(1)\na = io_read(port, t_base + t + IO_AT) & 0xFF\nwz = WRAP(port + 1)\nNEXT(2)\nreturn TSTATES")
 
 
 def _gen_prefixes(src: _Source) -> None:
@@ -819,20 +848,20 @@ def _gen_ed(src: _Source) -> None:
         name = "F" if rrr == 6 else reg.name
         src.handler("ed", 0x40 | rrr << 3, f"IN {name},(C)",
                     f"port = b << 8 | c\nv = io_read(port, t_base + t + IO_AT) & 0xFF\n{store}"
-                    f"f = (f & 0x01) | SZ53P[v]\nwz = (port + 1) & 0xFFFF\nFLAGS_WRITTEN\nNEXT(2)\nreturn TSTATES")
+                    f"f = (f & 0x01) | SZ53P[v]\nwz = WRAP(port + 1)\nFLAGS_WRITTEN\nNEXT(2)\nreturn TSTATES")
         value = "0" if rrr == 6 else reg.get   # OUT (C),0 on NMOS (Undocumented Z80 Documented, "ED prefix")
         src.handler("ed", 0x41 | rrr << 3, f"OUT (C),{'0' if rrr == 6 else reg.name}",
-                    f"port = b << 8 | c\nio_write(port, {value}, t_base + t + IO_AT)\nwz = (port + 1) & 0xFFFF\nNEXT(2)\nreturn TSTATES")
+                    f"port = b << 8 | c\nio_write(port, {value}, t_base + t + IO_AT)\nwz = WRAP(port + 1)\nNEXT(2)\nreturn TSTATES")
     rp = [_BC, _DE, _HL, _SP]
     for pp, pair in enumerate(rp):
         src.handler("ed", 0x42 | pp << 4, f"SBC HL,{pair.name}",
-                    f"x = h << 8 | l\ny = {pair.get}\nv = x - y - (f & 0x01)\nwz = (x + 1) & 0xFFFF\n"
+                    f"x = h << 8 | l\ny = {pair.get}\nv = x - y - (f & 0x01)\nwz = WRAP(x + 1)\n"
                     f"res = v & 0xFFFF\n"
                     f"f = ((res >> 8) & 0xA8) | (0 if res else 0x40) | (((x ^ y ^ v) >> 8) & 0x10) "
                     f"| ((((x ^ y) & (x ^ res)) >> 13) & 0x04) | 0x02 | (1 if v < 0 else 0)\n"
                     f"h = res >> 8\nl = res & 0xFF\nFLAGS_WRITTEN\nNEXT(2)\nreturn TSTATES")
         src.handler("ed", 0x4A | pp << 4, f"ADC HL,{pair.name}",
-                    f"x = h << 8 | l\ny = {pair.get}\nv = x + y + (f & 0x01)\nwz = (x + 1) & 0xFFFF\n"
+                    f"x = h << 8 | l\ny = {pair.get}\nv = x + y + (f & 0x01)\nwz = WRAP(x + 1)\n"
                     f"res = v & 0xFFFF\n"
                     f"f = ((res >> 8) & 0xA8) | (0 if res else 0x40) | (((x ^ y ^ v) >> 8) & 0x10) "
                     f"| (((~(x ^ y) & (x ^ res)) >> 13) & 0x04) | (v >> 16)\n"
@@ -860,10 +889,10 @@ def _gen_ed(src: _Source) -> None:
                 "a = r7 | ((r + r_extra) & 0x7F)\nf = (f & 0x01) | SZ53[a] | (0x04 if iff2 else 0)\np_at = r\nFLAGS_WRITTEN\nNEXT(2)\nreturn TSTATES")
     src.handler("ed", 0x67, "RRD",
                 "ea = h << 8 | l\nv = READ(ea)\nWRITE(ea, ((a << 4) | (v >> 4)) & 0xFF)\na = (a & 0xF0) | (v & 0x0F)\n"
-                "f = (f & 0x01) | SZ53P[a]\nwz = (ea + 1) & 0xFFFF\nFLAGS_WRITTEN\nNEXT(2)\nreturn TSTATES")
+                "f = (f & 0x01) | SZ53P[a]\nwz = WRAP(ea + 1)\nFLAGS_WRITTEN\nNEXT(2)\nreturn TSTATES")
     src.handler("ed", 0x6F, "RLD",
                 "ea = h << 8 | l\nv = READ(ea)\nWRITE(ea, ((v << 4) | (a & 0x0F)) & 0xFF)\na = (a & 0xF0) | (v >> 4)\n"
-                "f = (f & 0x01) | SZ53P[a]\nwz = (ea + 1) & 0xFFFF\nFLAGS_WRITTEN\nNEXT(2)\nreturn TSTATES")
+                "f = (f & 0x01) | SZ53P[a]\nwz = WRAP(ea + 1)\nFLAGS_WRITTEN\nNEXT(2)\nreturn TSTATES")
     _gen_block(src)
     for opcode in range(256):
         if src.tables["ed"][opcode] is None:
@@ -897,26 +926,26 @@ def _gen_block(src: _Source) -> None:
                     f"bc = ((b << 8 | c) - 1) & 0xFFFF\nb = bc >> 8\nc = bc & 0xFF\n"
                     f"n += a\nf = (f & 0xC1) | (0x04 if bc else 0) | (n & 0x08) | ((n << 4) & 0x20)\nFLAGS_WRITTEN\n")
             if repeat:
-                body += ("if bc:\n    wz = (pc + 1) & 0xFFFF\n    f = (f & 0xD7) | ((pc >> 8) & 0x28)\n    return TSTATES_TAKEN\n"
+                body += ("if bc:\n    wz = WRAP(pc + 1)\n    f = (f & 0xD7) | ((pc >> 8) & 0x28)\n    return TSTATES_TAKEN\n"
                          "NEXT(2)\nreturn TSTATES")
             else:
                 body += "NEXT(2)\nreturn TSTATES"
             src.handler("ed", base, "LD" + tail, body)
             # --- CPI/CPD/CPIR/CPDR
             body = (f"ea = h << 8 | l\nn = READ(ea)\nres = (a - n) & 0xFF\n"
-                    f"{hl_step}\nwz = (wz {sign} 1) & 0xFFFF\n"
+                    f"{hl_step}\nwz = WRAP(wz {sign} 1)\n"
                     f"bc = ((b << 8 | c) - 1) & 0xFFFF\nb = bc >> 8\nc = bc & 0xFF\n"
                     f"half = (a ^ n ^ res) & 0x10\nm = res - (half >> 4)\n"
                     f"f = (f & 0x01) | 0x02 | (res & 0x80) | (0 if res else 0x40) | half | (0x04 if bc else 0) "
                     f"| (m & 0x08) | ((m << 4) & 0x20)\nFLAGS_WRITTEN\n")
             if repeat:
-                body += ("if bc and res:\n    wz = (pc + 1) & 0xFFFF\n    f = (f & 0xD7) | ((pc >> 8) & 0x28)\n"
+                body += ("if bc and res:\n    wz = WRAP(pc + 1)\n    f = (f & 0xD7) | ((pc >> 8) & 0x28)\n"
                          "    return TSTATES_TAKEN\nNEXT(2)\nreturn TSTATES")
             else:
                 body += "NEXT(2)\nreturn TSTATES"
             src.handler("ed", base | 0x01, "CP" + tail, body)
             # --- INI/IND/INIR/INDR: k = value + (C +/- 1) (Undocumented Z80 Documented, "I/O block instructions")
-            repeat_io = ("if b:\n    wz = (pc + 1) & 0xFFFF\n    f = (f & 0xD7) | ((pc >> 8) & 0x28)\n"
+            repeat_io = ("if b:\n    wz = WRAP(pc + 1)\n    f = (f & 0xD7) | ((pc >> 8) & 0x28)\n"
                          "    if f & 0x01:\n"
                          "        if n & 0x80:\n"
                          "            f ^= PARITY[(b - 1) & 0x07] ^ 0x04\n"
@@ -927,7 +956,7 @@ def _gen_block(src: _Source) -> None:
                          "    else:\n"
                          "        f ^= PARITY[b & 0x07] ^ 0x04\n"
                          "    return TSTATES_TAKEN\n")
-            body = (f"port = b << 8 | c\nn = io_read(port, t_base + t + IO_AT) & 0xFF\nwz = (port {sign} 1) & 0xFFFF\n"
+            body = (f"port = b << 8 | c\nn = io_read(port, t_base + t + IO_AT) & 0xFF\nwz = WRAP(port {sign} 1)\n"
                     f"ea = h << 8 | l\nWRITE(ea, n)\n{hl_step}\nb = (b - 1) & 0xFF\n"
                     f"k = n + ((c {sign} 1) & 0xFF)\n"
                     f"f = SZ53[b] | ((n >> 6) & 0x02) | (0x11 if k > 0xFF else 0) | PARITY[(k & 0x07) ^ b]\n"
@@ -936,7 +965,7 @@ def _gen_block(src: _Source) -> None:
             src.handler("ed", base | 0x02, "IN" + tail, body)
             # --- OUTI/OUTD/OTIR/OTDR: B is decremented before the port write; k = value + L (after the step)
             body = (f"ea = h << 8 | l\nn = READ(ea)\nb = (b - 1) & 0xFF\nport = b << 8 | c\n"
-                    f"io_write(port, n, t_base + t + IO_AT)\nwz = (port {sign} 1) & 0xFFFF\n{hl_step}\n"
+                    f"io_write(port, n, t_base + t + IO_AT)\nwz = WRAP(port {sign} 1)\n{hl_step}\n"
                     f"k = n + l\n"
                     f"f = SZ53[b] | ((n >> 6) & 0x02) | (0x11 if k > 0xFF else 0) | PARITY[(k & 0x07) ^ b]\n"
                     f"FLAGS_WRITTEN\n")
@@ -1075,6 +1104,7 @@ _namespace: dict = {
     "ADD_FLAGS": _flags.ADD_FLAGS, "SUB_FLAGS": _flags.SUB_FLAGS, "CP_FLAGS": _flags.CP_FLAGS,
     "INC_FLAGS": _flags.INC_FLAGS, "DEC_FLAGS": _flags.DEC_FLAGS,
     "RLC_A": _flags.RLC_A, "RRC_A": _flags.RRC_A,
+    **WRAP_TABLES,
 }
 exec(_PRODUCT["code"], _namespace)
 _build: Callable = _namespace["build"]

@@ -1,0 +1,146 @@
+"""16-bit wraps as lookups (emu/z80/handlers.py, the WRAP macro).
+
+WRAP(x + n) in a template is x + n mod 10000h.  The per-instruction
+handlers run it as PLUSn[x] / MINUSn[x] (WRAP_TABLES: the 65,536 words
+rotated); a block's instructions keep the arithmetic, which folds once PC
+is a literal.  Here: the tables against the arithmetic at every word, both
+expansions, the refusals, which code gets which form, and the instructions
+whose wrap is a lookup, on every engine, at the words where a rotated
+table could be off by one (FFFFh, 0000h).
+"""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+
+from emu.z80 import blocks, handlers
+from emu.z80.bus import FlatBus
+from emu.z80.cpu import ENGINES, Z80
+
+
+@pytest.mark.parametrize("name", sorted(handlers.WRAP_TABLES))
+def test_each_table_is_the_arithmetic_at_every_word(name):
+    n = int(name[-1])
+    sign = 1 if name.startswith("PLUS") else -1
+    table = handlers.WRAP_TABLES[name]
+    assert len(table) == 0x10000
+    assert all(table[x] == (x + sign * n) & 0xFFFF for x in range(0x10000))
+
+
+def test_the_tables_are_in_the_cores_namespaces():
+    for name, table in handlers.WRAP_TABLES.items():
+        assert handlers._namespace[name] is table
+        assert blocks._block_globals[name] is table
+
+
+@pytest.mark.parametrize("template, lookup, arithmetic", [
+    ("NEXT(2)", "pc = PLUS2[pc]", "pc = (pc + 2) & 0xFFFF"),
+    ("v = ARG(1)", "v = memory[PLUS1[pc]]", "v = memory[(pc + 1) & 0xFFFF]"),
+    ("wz = ARG16(3)", "wz = (memory[PLUS3[pc]] | memory[PLUS4[pc]] << 8)",
+     "wz = (memory[(pc + 3) & 0xFFFF] | memory[(pc + 4) & 0xFFFF] << 8)"),
+    ("wz = WRAP(port - 1)", "wz = MINUS1[port]", "wz = (port - 1) & 0xFFFF"),
+    ("sp = WRAP(sp - 2)", "sp = MINUS2[sp]", "sp = (sp - 2) & 0xFFFF"),
+])
+def test_both_expansions(template, lookup, arithmetic):
+    assert handlers._expand(template) == lookup
+    assert handlers._expand(template, lookups=False) == arithmetic
+
+
+@pytest.mark.parametrize("template, message", [
+    ("v = WRAP(pc + 5)", "no wrap table for WRAP(pc + 5)"),
+    ("v = WRAP(x * 2)", "not WRAP(name + n)"),
+    ("v = WRAP((b << 8 | c) - 1)", "not WRAP(name + n)"),
+])
+def test_a_wrap_without_a_table_is_refused_at_generation(template, message):
+    with pytest.raises(AssertionError, match=re.escape(message)):
+        handlers._expand(template)
+
+
+_ARITHMETIC = re.compile(r"\((pc|sp) [+-] \d\) & 0xFFFF")
+_LOOKUP = re.compile(r"\b(PLUS|MINUS)\d\[")
+
+
+def test_the_handlers_use_lookups_and_the_blocks_arithmetic():
+    # the per-instruction handlers (closure core; block core: its checked
+    # handlers and the cold tier) wrap PC and SP by lookup only ...
+    for source in (handlers.GENERATED_SOURCE, blocks.GENERATED_SOURCE):
+        assert _ARITHMETIC.search(source) is None
+        assert len(_LOOKUP.findall(source)) > 1000
+    assert handlers.HANDLERS[("base", 0x00)].body == "pc = PLUS1[pc]\nreturn 4"
+    # ... and a block's instructions by arithmetic, which _fold makes a constant
+    for (_table, _opcode), (_mnemonic, body, _params) in blocks._TEMPLATES.items():
+        for read_hooks in (True, False):
+            text = blocks.expand_checked(body, read_hooks, lookups=False)
+            assert _LOOKUP.search(text) is None and "WRAP(" not in text
+    memory = bytearray(0x10000)
+    memory[0xFFFD:] = bytes([0xCD, 0x34, 0x12])                           # CALL 1234H at FFFDH
+    call = blocks.decode(memory, 0xFFFD)
+    # PC + 3 folded to the constant pushed: 0000H
+    assert _LOOKUP.search(call.text) is None and "memory[sp + 1] = 0\n    memory[sp] = 0\n" in call.text
+
+
+# -- the lookups' edges, on every engine ----------------------------------------------------
+
+def _run(engine, code: bytes, org: int, steps: int = 1, **state):
+    bus = FlatBus()
+    for k, byte in enumerate(code):
+        bus.memory[(org + k) & 0xFFFF] = byte
+    cpu = Z80(bus, engine=engine)
+    cpu.set_state({"pc": org, "sp": 0x8000, **state})
+    tstates = sum(cpu.step() for _ in range(steps))
+    return cpu.get_state(), bus.memory, tstates
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_call_at_fffdh_pushes_0000h(engine):
+    state, memory, tstates = _run(engine, bytes([0xCD, 0x00, 0x50]), 0xFFFD)   # CALL 5000H
+    assert (state["pc"], state["sp"], tstates) == (0x5000, 0x7FFE, 17)
+    assert memory[0x7FFE] | memory[0x7FFF] << 8 == 0x0000                    # PLUS3[FFFDH]
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_rst_at_ffffh_pushes_0000h(engine):
+    state, memory, _ = _run(engine, bytes([0xFF]), 0xFFFF)                     # RST 38H
+    assert (state["pc"], state["sp"]) == (0x0038, 0x7FFE)
+    assert memory[0x7FFE] | memory[0x7FFF] << 8 == 0x0000                    # PLUS1[FFFFH]
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize("opcode, ix, after", [
+    (0x23, 0xFFFF, 0x0000),       # INC IX: PLUS1 at its last word
+    (0x2B, 0x0000, 0xFFFF),       # DEC IX: MINUS1 at its first
+    (0x23, 0x7FFF, 0x8000),
+    (0x2B, 0x8000, 0x7FFF),
+])
+def test_inc_and_dec_ix_wrap(engine, opcode, ix, after):
+    state, _memory, tstates = _run(engine, bytes([0xDD, opcode]), 0x4000, ix=ix)
+    assert (state["ix"], state["pc"], tstates) == (after, 0x4002, 10)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize("sp, pushed_at", [(0x0000, (0xFFFE, 0xFFFF)), (0x0001, (0xFFFF, 0x0000)),
+                                           (0x0002, (0x0000, 0x0001))])
+def test_push_at_the_bottom_of_memory_wraps(engine, sp, pushed_at):
+    # PUSH BC: MINUS2[SP], then SP+1 for the high byte (PLUS1 on the slow path)
+    state, memory, _ = _run(engine, bytes([0xC5]), 0x4000, sp=sp, b=0x12, c=0x34)
+    assert state["sp"] == (sp - 2) & 0xFFFF
+    low_at, high_at = pushed_at
+    assert (memory[low_at], memory[high_at]) == (0x34, 0x12)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_ex_sp_hl_at_ffffh_reads_across_the_wrap(engine):
+    state, memory, tstates = _run(engine, bytes([0xE3]), 0x4000, sp=0xFFFF, h=0xAB, l=0xCD)  # EX (SP),HL
+    # the low byte at FFFFH, the high byte at 0000H (PLUS1[FFFFH])
+    assert (state["h"], state["l"], state["wz"], tstates) == (0x00, 0x00, 0x0000, 19)
+    assert (memory[0xFFFF], memory[0x0000]) == (0xCD, 0xAB)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_ld_nn_a_at_ffffh_writes_there_and_its_wz(engine):
+    # LD (FFFFH),A: WZ = A:(nn + 1 & FFh); LD HL,(FFFFH): WZ = PLUS1[FFFFH]
+    state, memory, _ = _run(engine, bytes([0x32, 0xFF, 0xFF, 0x2A, 0xFF, 0xFF]), 0x4000, steps=2, a=0x5A)
+    assert memory[0xFFFF] == 0x5A
+    assert (state["l"], state["h"], state["wz"]) == (0x5A, 0x00, 0x0000)
