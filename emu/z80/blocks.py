@@ -325,7 +325,7 @@ def expand_checked(body: str, read_hooks: bool = True, lookups: bool = True) -> 
             # so SP = FFFFH (a wrap) takes the slow path
             out += [f"{indent}sp = WRAP(sp - 2)",
                     f"{indent}if direct2[sp]:",
-                    f"{indent}    memory[sp + 1] = {high}",
+                    f"{indent}    {'memory[PLUS1[sp]]' if lookups else 'memory[sp + 1]'} = {high}",
                     f"{indent}    memory[sp] = {low}",
                     f"{indent}else:",
                     f"{indent}    write_slow(WRAP(sp + 1), {high})",

@@ -106,10 +106,12 @@ def _expand(body: str, lookups: bool = True) -> str:
       ARG16(n)      the little-endian word at PC+n
       DISP(n)       the signed displacement byte at PC+n
       WRAP(x + n)   x + n (or x - n) mod 10000h, x a name (WRAP_TABLES)
+      WORD(hi, lo)  hi << 8 | lo, two names of bytes (WORDS)
       NEXT(n)       statement: PC += n
       FLAGS_WRITTEN statement: this instruction wrote F (the Q latch)
     """
     out = []
+    above_sp = "memory[PLUS1[sp]]" if lookups else "memory[sp + 1]"    # (SP < FFFFh there)
     for line in body.strip("\n").split("\n"):
         indent = line[: len(line) - len(line.lstrip())]
         stripped = line.strip()
@@ -129,7 +131,7 @@ def _expand(body: str, lookups: bool = True) -> str:
             high, low = m.groups()
             out.append(f"{indent}sp = WRAP(sp - 2)")
             out.append(f"{indent}if write_floor <= sp < write_ceiling - 1:")
-            out.append(f"{indent}    memory[sp + 1] = {high}")
+            out.append(f"{indent}    {above_sp} = {high}")
             out.append(f"{indent}    memory[sp] = {low}")
             out.append(f"{indent}else:")
             out.append(f"{indent}    s1 = WRAP(sp + 1)")
@@ -143,11 +145,13 @@ def _expand(body: str, lookups: bool = True) -> str:
         if m or m2:
             # fast path: neither byte in the hooked range, no wrap at FFFFh
             out.append(f"{indent}if sp < 0xFFFF and (sp >= hook_hi or sp + 1 < hook_lo):")
-            if m:
+            if m and lookups:
+                out.append(f"{indent}    {m.group(1)} = WORDS[memory[PLUS1[sp]]][memory[sp]]")
+            elif m:
                 out.append(f"{indent}    {m.group(1)} = memory[sp] | memory[sp + 1] << 8")
             else:
                 out.append(f"{indent}    {m2.group(2)} = memory[sp]")
-                out.append(f"{indent}    {m2.group(1)} = memory[sp + 1]")
+                out.append(f"{indent}    {m2.group(1)} = {above_sp}")
             out.append(f"{indent}else:")
             out.append(f"{indent}    s1 = WRAP(sp + 1)")
             if m:
@@ -161,7 +165,8 @@ def _expand(body: str, lookups: bool = True) -> str:
     text = "\n".join(out)
     text = re.sub(r"READ\((\w+)\)", r"(bus_read(\1) if \1 < hook_hi and \1 >= hook_lo else memory[\1])", text)
     text = re.sub(r"ARG16\((\d+)\)",
-                  lambda m: f"(memory[WRAP(pc + {m.group(1)})] | memory[WRAP(pc + {int(m.group(1)) + 1})] << 8)",
+                  (lambda m: f"WORDS[memory[WRAP(pc + {int(m[1]) + 1})]][memory[WRAP(pc + {m[1]})]]") if lookups else
+                  (lambda m: f"(memory[WRAP(pc + {m[1]})] | memory[WRAP(pc + {int(m[1]) + 1})] << 8)"),
                   text)
     text = re.sub(r"ARG\((\d+)\)", r"memory[WRAP(pc + \1)]", text)
     text = re.sub(r"DISP\((\d+)\)", r"((memory[WRAP(pc + \1)] ^ 0x80) - 0x80)", text)
@@ -170,6 +175,9 @@ def _expand(body: str, lookups: bool = True) -> str:
     text = _WRAP.sub(_wrap_lookup if lookups else r"(\1 \2 \3) & 0xFFFF", text)
     if "WRAP(" in text:
         raise AssertionError(f"a WRAP that is not WRAP(name + n) or WRAP(name - n): {text!r}")
+    text = _WORD.sub(r"WORDS[\1][\2]" if lookups else r"(\1 << 8 | \2)", text)
+    if "WORD(" in text:
+        raise AssertionError(f"a WORD that is not WORD(high, low) of two names: {text!r}")
     return text
 
 
@@ -188,6 +196,12 @@ WRAP_TABLES: dict[str, tuple] = {
     **{f"MINUS{n}": _WORDS[-n:] + _WORDS[:-n] for n in (1, 2)},
 }
 _WRAP = re.compile(r"WRAP\((\w+) ([+-]) (\d+)\)")
+# WORD(high, low), two bytes as a word: WORDS[high][low] (a row of 256 of
+# those ints per high byte), not high << 8 | low, which makes new ints as
+# WRAP's arithmetic does.  The same for an operand word (ARG16) and a
+# popped one.
+WORDS: tuple = tuple(_WORDS[high << 8:(high + 1) << 8] for high in range(256))
+_WORD = re.compile(r"WORD\((\w+), (\w+)\)")
 
 
 def _wrap_lookup(m: re.Match) -> str:
@@ -302,7 +316,7 @@ class _R16:
 
 
 def _pair(hi: str, lo: str) -> _R16:
-    return _R16((hi + lo).upper(), f"({hi} << 8 | {lo})", f"{hi} = {{v}} >> 8; {lo} = {{v}} & 0xFF", hi, lo)
+    return _R16((hi + lo).upper(), f"WORD({hi}, {lo})", f"{hi} = {{v}} >> 8; {lo} = {{v}} & 0xFF", hi, lo)
 
 
 def _store_word(reg: _R16) -> str:
@@ -361,7 +375,7 @@ class _Ctx:
         the displacement at PC+disp_at.  (IX+d) also sets WZ = IX+d
         (Undocumented Z80 Documented, "MEMPTR"; conformance data)."""
         if self.xy is None:
-            return "(HL)", "ea = h << 8 | l"
+            return "(HL)", "ea = WORD(h, l)"
         return f"({self.xy.upper()}+d)", f"ea = wz = ({self.xy} + DISP({disp_at})) & 0xFFFF"
 
 
@@ -492,9 +506,9 @@ def _gen_exchanges(src: _Source) -> None:
     src.handler("base", 0xEB, "EX DE,HL", "d, e, h, l = h, l, d, e\nNEXT(1)\nreturn TSTATES")
     src.handler("base", 0x08, "EX AF,AF'", "a, f, af_ = af_ >> 8, af_ & 0xFF, a << 8 | f\nNEXT(1)\nreturn TSTATES")
     src.handler("base", 0xD9, "EXX",
-                "b, c, bc_ = bc_ >> 8, bc_ & 0xFF, b << 8 | c\n"
-                "d, e, de_ = de_ >> 8, de_ & 0xFF, d << 8 | e\n"
-                "h, l, hl_ = hl_ >> 8, hl_ & 0xFF, h << 8 | l\nNEXT(1)\nreturn TSTATES")
+                "b, c, bc_ = bc_ >> 8, bc_ & 0xFF, WORD(b, c)\n"
+                "d, e, de_ = de_ >> 8, de_ & 0xFF, WORD(d, e)\n"
+                "h, l, hl_ = hl_ >> 8, hl_ & 0xFF, WORD(h, l)\nNEXT(1)\nreturn TSTATES")
 
 
 _ALU = [  # (mnemonic, statements computing a and f from operand name `v`)
@@ -659,7 +673,7 @@ def _gen_jumps(src: _Source, ctx: _Ctx) -> None:
     if ctx.xy:
         src.handler(ctx.table, 0xE9, ctx.prefix + f"JP ({ctx.hl.name})", f"pc = {ctx.xy}\nreturn TSTATES")
         return
-    src.handler("base", 0xE9, "JP (HL)", "pc = h << 8 | l\nreturn TSTATES")
+    src.handler("base", 0xE9, "JP (HL)", "pc = WORD(h, l)\nreturn TSTATES")
     src.handler("base", 0xC3, "JP nn", "pc = wz = ARG16(1)\nreturn TSTATES")
     src.handler("base", 0x18, "JR e", "pc = wz = (pc + 2 + DISP(1)) & 0xFFFF\nreturn TSTATES")
     src.handler("base", 0x10, "DJNZ e",
@@ -761,7 +775,7 @@ def _gen_cb(src: _Source) -> None:
             opcode = op_code << 3 | s
             if s == 6:
                 src.handler("cb", opcode, f"{mnem} (HL)",
-                            f"ea = h << 8 | l\nv = READ(ea)\n{code}\nWRITE(ea, v)\nFLAGS_WRITTEN\nNEXT(2)\nreturn TSTATES")
+                            f"ea = WORD(h, l)\nv = READ(ea)\n{code}\nWRITE(ea, v)\nFLAGS_WRITTEN\nNEXT(2)\nreturn TSTATES")
             else:
                 reg = _REG8[s]
                 src.handler("cb", opcode, f"{mnem} {reg.name}",
@@ -772,13 +786,13 @@ def _gen_cb(src: _Source) -> None:
         for s in range(8):
             if s == 6:
                 src.handler("cb", 0x40 | bit << 3 | s, f"BIT {bit},(HL)",
-                            f"ea = h << 8 | l\nv = READ(ea) & {mask}\n"
+                            f"ea = WORD(h, l)\nv = READ(ea) & {mask}\n"
                             f"f = (f & 0x01) | 0x10 | ((wz >> 8) & 0x28) | ((v and {sign}) if v else 0x44)\n"
                             f"FLAGS_WRITTEN\nNEXT(2)\nreturn TSTATES")
                 src.handler("cb", 0x80 | bit << 3 | s, f"RES {bit},(HL)",
-                            f"ea = h << 8 | l\nv = READ(ea) & {0xFF ^ mask}\nWRITE(ea, v)\nNEXT(2)\nreturn TSTATES")
+                            f"ea = WORD(h, l)\nv = READ(ea) & {0xFF ^ mask}\nWRITE(ea, v)\nNEXT(2)\nreturn TSTATES")
                 src.handler("cb", 0xC0 | bit << 3 | s, f"SET {bit},(HL)",
-                            f"ea = h << 8 | l\nv = READ(ea) | {mask}\nWRITE(ea, v)\nNEXT(2)\nreturn TSTATES")
+                            f"ea = WORD(h, l)\nv = READ(ea) | {mask}\nWRITE(ea, v)\nNEXT(2)\nreturn TSTATES")
             else:
                 reg = _REG8[s]
                 src.handler("cb", 0x40 | bit << 3 | s, f"BIT {bit},{reg.name}",
@@ -847,21 +861,21 @@ def _gen_ed(src: _Source) -> None:
         store = "" if rrr == 6 else reg.put("v") + "\n"
         name = "F" if rrr == 6 else reg.name
         src.handler("ed", 0x40 | rrr << 3, f"IN {name},(C)",
-                    f"port = b << 8 | c\nv = io_read(port, t_base + t + IO_AT) & 0xFF\n{store}"
+                    f"port = WORD(b, c)\nv = io_read(port, t_base + t + IO_AT) & 0xFF\n{store}"
                     f"f = (f & 0x01) | SZ53P[v]\nwz = WRAP(port + 1)\nFLAGS_WRITTEN\nNEXT(2)\nreturn TSTATES")
         value = "0" if rrr == 6 else reg.get   # OUT (C),0 on NMOS (Undocumented Z80 Documented, "ED prefix")
         src.handler("ed", 0x41 | rrr << 3, f"OUT (C),{'0' if rrr == 6 else reg.name}",
-                    f"port = b << 8 | c\nio_write(port, {value}, t_base + t + IO_AT)\nwz = WRAP(port + 1)\nNEXT(2)\nreturn TSTATES")
+                    f"port = WORD(b, c)\nio_write(port, {value}, t_base + t + IO_AT)\nwz = WRAP(port + 1)\nNEXT(2)\nreturn TSTATES")
     rp = [_BC, _DE, _HL, _SP]
     for pp, pair in enumerate(rp):
         src.handler("ed", 0x42 | pp << 4, f"SBC HL,{pair.name}",
-                    f"x = h << 8 | l\ny = {pair.get}\nv = x - y - (f & 0x01)\nwz = WRAP(x + 1)\n"
+                    f"x = WORD(h, l)\ny = {pair.get}\nv = x - y - (f & 0x01)\nwz = WRAP(x + 1)\n"
                     f"res = v & 0xFFFF\n"
                     f"f = ((res >> 8) & 0xA8) | (0 if res else 0x40) | (((x ^ y ^ v) >> 8) & 0x10) "
                     f"| ((((x ^ y) & (x ^ res)) >> 13) & 0x04) | 0x02 | (1 if v < 0 else 0)\n"
                     f"h = res >> 8\nl = res & 0xFF\nFLAGS_WRITTEN\nNEXT(2)\nreturn TSTATES")
         src.handler("ed", 0x4A | pp << 4, f"ADC HL,{pair.name}",
-                    f"x = h << 8 | l\ny = {pair.get}\nv = x + y + (f & 0x01)\nwz = WRAP(x + 1)\n"
+                    f"x = WORD(h, l)\ny = {pair.get}\nv = x + y + (f & 0x01)\nwz = WRAP(x + 1)\n"
                     f"res = v & 0xFFFF\n"
                     f"f = ((res >> 8) & 0xA8) | (0 if res else 0x40) | (((x ^ y ^ v) >> 8) & 0x10) "
                     f"| (((~(x ^ y) & (x ^ res)) >> 13) & 0x04) | (v >> 16)\n"
@@ -888,10 +902,10 @@ def _gen_ed(src: _Source) -> None:
     src.handler("ed", 0x5F, "LD A,R",
                 "a = r7 | ((r + r_extra) & 0x7F)\nf = (f & 0x01) | SZ53[a] | (0x04 if iff2 else 0)\np_at = r\nFLAGS_WRITTEN\nNEXT(2)\nreturn TSTATES")
     src.handler("ed", 0x67, "RRD",
-                "ea = h << 8 | l\nv = READ(ea)\nWRITE(ea, ((a << 4) | (v >> 4)) & 0xFF)\na = (a & 0xF0) | (v & 0x0F)\n"
+                "ea = WORD(h, l)\nv = READ(ea)\nWRITE(ea, ((a << 4) | (v >> 4)) & 0xFF)\na = (a & 0xF0) | (v & 0x0F)\n"
                 "f = (f & 0x01) | SZ53P[a]\nwz = WRAP(ea + 1)\nFLAGS_WRITTEN\nNEXT(2)\nreturn TSTATES")
     src.handler("ed", 0x6F, "RLD",
-                "ea = h << 8 | l\nv = READ(ea)\nWRITE(ea, ((v << 4) | (a & 0x0F)) & 0xFF)\na = (a & 0xF0) | (v >> 4)\n"
+                "ea = WORD(h, l)\nv = READ(ea)\nWRITE(ea, ((v << 4) | (a & 0x0F)) & 0xFF)\na = (a & 0xF0) | (v >> 4)\n"
                 "f = (f & 0x01) | SZ53P[a]\nwz = WRAP(ea + 1)\nFLAGS_WRITTEN\nNEXT(2)\nreturn TSTATES")
     _gen_block(src)
     for opcode in range(256):
@@ -921,7 +935,7 @@ def _gen_block(src: _Source) -> None:
             # --- LDI/LDD/LDIR/LDDR
             hl_step = f"v = (h << 8 | l) {sign} 1\nh = (v >> 8) & 0xFF\nl = v & 0xFF"
             de_step = f"v = (d << 8 | e) {sign} 1\nd = (v >> 8) & 0xFF\ne = v & 0xFF"
-            body = (f"src_addr = h << 8 | l\ndst_addr = d << 8 | e\nn = READ(src_addr)\nWRITE(dst_addr, n)\n"
+            body = (f"src_addr = WORD(h, l)\ndst_addr = WORD(d, e)\nn = READ(src_addr)\nWRITE(dst_addr, n)\n"
                     f"{hl_step}\n{de_step}\n"
                     f"bc = ((b << 8 | c) - 1) & 0xFFFF\nb = bc >> 8\nc = bc & 0xFF\n"
                     f"n += a\nf = (f & 0xC1) | (0x04 if bc else 0) | (n & 0x08) | ((n << 4) & 0x20)\nFLAGS_WRITTEN\n")
@@ -932,7 +946,7 @@ def _gen_block(src: _Source) -> None:
                 body += "NEXT(2)\nreturn TSTATES"
             src.handler("ed", base, "LD" + tail, body)
             # --- CPI/CPD/CPIR/CPDR
-            body = (f"ea = h << 8 | l\nn = READ(ea)\nres = (a - n) & 0xFF\n"
+            body = (f"ea = WORD(h, l)\nn = READ(ea)\nres = (a - n) & 0xFF\n"
                     f"{hl_step}\nwz = WRAP(wz {sign} 1)\n"
                     f"bc = ((b << 8 | c) - 1) & 0xFFFF\nb = bc >> 8\nc = bc & 0xFF\n"
                     f"half = (a ^ n ^ res) & 0x10\nm = res - (half >> 4)\n"
@@ -956,15 +970,15 @@ def _gen_block(src: _Source) -> None:
                          "    else:\n"
                          "        f ^= PARITY[b & 0x07] ^ 0x04\n"
                          "    return TSTATES_TAKEN\n")
-            body = (f"port = b << 8 | c\nn = io_read(port, t_base + t + IO_AT) & 0xFF\nwz = WRAP(port {sign} 1)\n"
-                    f"ea = h << 8 | l\nWRITE(ea, n)\n{hl_step}\nb = (b - 1) & 0xFF\n"
+            body = (f"port = WORD(b, c)\nn = io_read(port, t_base + t + IO_AT) & 0xFF\nwz = WRAP(port {sign} 1)\n"
+                    f"ea = WORD(h, l)\nWRITE(ea, n)\n{hl_step}\nb = (b - 1) & 0xFF\n"
                     f"k = n + ((c {sign} 1) & 0xFF)\n"
                     f"f = SZ53[b] | ((n >> 6) & 0x02) | (0x11 if k > 0xFF else 0) | PARITY[(k & 0x07) ^ b]\n"
                     f"FLAGS_WRITTEN\n")
             body += (repeat_io if repeat else "") + "NEXT(2)\nreturn TSTATES"
             src.handler("ed", base | 0x02, "IN" + tail, body)
             # --- OUTI/OUTD/OTIR/OTDR: B is decremented before the port write; k = value + L (after the step)
-            body = (f"ea = h << 8 | l\nn = READ(ea)\nb = (b - 1) & 0xFF\nport = b << 8 | c\n"
+            body = (f"ea = WORD(h, l)\nn = READ(ea)\nb = (b - 1) & 0xFF\nport = WORD(b, c)\n"
                     f"io_write(port, n, t_base + t + IO_AT)\nwz = WRAP(port {sign} 1)\n{hl_step}\n"
                     f"k = n + l\n"
                     f"f = SZ53[b] | ((n >> 6) & 0x02) | (0x11 if k > 0xFF else 0) | PARITY[(k & 0x07) ^ b]\n"
@@ -1104,7 +1118,7 @@ _namespace: dict = {
     "ADD_FLAGS": _flags.ADD_FLAGS, "SUB_FLAGS": _flags.SUB_FLAGS, "CP_FLAGS": _flags.CP_FLAGS,
     "INC_FLAGS": _flags.INC_FLAGS, "DEC_FLAGS": _flags.DEC_FLAGS,
     "RLC_A": _flags.RLC_A, "RRC_A": _flags.RRC_A,
-    **WRAP_TABLES,
+    **WRAP_TABLES, "WORDS": WORDS,
 }
 exec(_PRODUCT["code"], _namespace)
 _build: Callable = _namespace["build"]

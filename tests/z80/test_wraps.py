@@ -1,12 +1,15 @@
-"""16-bit wraps as lookups (emu/z80/handlers.py, the WRAP macro).
+"""16-bit wraps and words as lookups (emu/z80/handlers.py, the WRAP and
+WORD macros).
 
-WRAP(x + n) in a template is x + n mod 10000h.  The per-instruction
-handlers run it as PLUSn[x] / MINUSn[x] (WRAP_TABLES: the 65,536 words
-rotated); a block's instructions keep the arithmetic, which folds once PC
-is a literal.  Here: the tables against the arithmetic at every word, both
-expansions, the refusals, which code gets which form, and the instructions
-whose wrap is a lookup, on every engine, at the words where a rotated
-table could be off by one (FFFFh, 0000h).
+WRAP(x + n) in a template is x + n mod 10000h, WORD(hi, lo) is hi << 8 |
+lo.  The per-instruction handlers run them as PLUSn[x] / MINUSn[x]
+(WRAP_TABLES: the 65,536 words rotated) and WORDS[hi][lo], and an operand
+word (ARG16) and a popped one as WORDS too; a block's instructions keep the
+arithmetic, which folds once PC is a literal.  Here: the tables against the
+arithmetic at every word, both expansions, the refusals, which code gets
+which form, and the instructions whose wrap or word is a lookup, on every
+engine, at the words where a rotated table or a row could be off by one
+(FFFFh, 0000h, a row's ends).
 """
 
 from __future__ import annotations
@@ -29,8 +32,14 @@ def test_each_table_is_the_arithmetic_at_every_word(name):
     assert all(table[x] == (x + sign * n) & 0xFFFF for x in range(0x10000))
 
 
+def test_words_is_every_word_by_its_bytes():
+    assert len(handlers.WORDS) == 256
+    assert all(len(row) == 256 for row in handlers.WORDS)
+    assert all(handlers.WORDS[x >> 8][x & 0xFF] == x for x in range(0x10000))
+
+
 def test_the_tables_are_in_the_cores_namespaces():
-    for name, table in handlers.WRAP_TABLES.items():
+    for name, table in (*handlers.WRAP_TABLES.items(), ("WORDS", handlers.WORDS)):
         assert handlers._namespace[name] is table
         assert blocks._block_globals[name] is table
 
@@ -38,20 +47,29 @@ def test_the_tables_are_in_the_cores_namespaces():
 @pytest.mark.parametrize("template, lookup, arithmetic", [
     ("NEXT(2)", "pc = PLUS2[pc]", "pc = (pc + 2) & 0xFFFF"),
     ("v = ARG(1)", "v = memory[PLUS1[pc]]", "v = memory[(pc + 1) & 0xFFFF]"),
-    ("wz = ARG16(3)", "wz = (memory[PLUS3[pc]] | memory[PLUS4[pc]] << 8)",
+    ("wz = ARG16(3)", "wz = WORDS[memory[PLUS4[pc]]][memory[PLUS3[pc]]]",
      "wz = (memory[(pc + 3) & 0xFFFF] | memory[(pc + 4) & 0xFFFF] << 8)"),
+    ("ea = WORD(d, e)", "ea = WORDS[d][e]", "ea = (d << 8 | e)"),
+    ("POP(v)", "if sp < 0xFFFF and (sp >= hook_hi or sp + 1 < hook_lo):\n"
+               "    v = WORDS[memory[PLUS1[sp]]][memory[sp]]",
+     "if sp < 0xFFFF and (sp >= hook_hi or sp + 1 < hook_lo):\n"
+     "    v = memory[sp] | memory[sp + 1] << 8"),
     ("wz = WRAP(port - 1)", "wz = MINUS1[port]", "wz = (port - 1) & 0xFFFF"),
     ("sp = WRAP(sp - 2)", "sp = MINUS2[sp]", "sp = (sp - 2) & 0xFFFF"),
 ])
 def test_both_expansions(template, lookup, arithmetic):
-    assert handlers._expand(template) == lookup
-    assert handlers._expand(template, lookups=False) == arithmetic
+    # (POP: its fast path, the first two lines)
+    lines = lookup.count("\n") + 1
+    assert "\n".join(handlers._expand(template).split("\n")[:lines]) == lookup
+    assert "\n".join(handlers._expand(template, lookups=False).split("\n")[:lines]) == arithmetic
 
 
 @pytest.mark.parametrize("template, message", [
     ("v = WRAP(pc + 5)", "no wrap table for WRAP(pc + 5)"),
     ("v = WRAP(x * 2)", "not WRAP(name + n)"),
     ("v = WRAP((b << 8 | c) - 1)", "not WRAP(name + n)"),
+    ("v = WORD(h + 1, l)", "not WORD(high, low) of two names"),
+    ("v = WORD(h)", "not WORD(high, low) of two names"),
 ])
 def test_a_wrap_without_a_table_is_refused_at_generation(template, message):
     with pytest.raises(AssertionError, match=re.escape(message)):
@@ -59,7 +77,8 @@ def test_a_wrap_without_a_table_is_refused_at_generation(template, message):
 
 
 _ARITHMETIC = re.compile(r"\((pc|sp) [+-] \d\) & 0xFFFF")
-_LOOKUP = re.compile(r"\b(PLUS|MINUS)\d\[")
+_WORD_ARITHMETIC = re.compile(r"(?<![\w(])(h << 8 \| l|memory\[\w+\[pc\]\] \| memory\[\w+\[pc\]\] << 8)")
+_LOOKUP = re.compile(r"\b((PLUS|MINUS)\d|WORDS)\[")
 
 
 def test_the_handlers_use_lookups_and_the_blocks_arithmetic():
@@ -69,6 +88,8 @@ def test_the_handlers_use_lookups_and_the_blocks_arithmetic():
         assert _ARITHMETIC.search(source) is None
         assert len(_LOOKUP.findall(source)) > 1000
     assert handlers.HANDLERS[("base", 0x00)].body == "pc = PLUS1[pc]\nreturn 4"
+    assert handlers.HANDLERS[("base", 0xE9)].body == "pc = WORDS[h][l]\nreturn 4"           # JP (HL)
+    assert _WORD_ARITHMETIC.search(handlers.GENERATED_SOURCE) is None
     # ... and a block's instructions by arithmetic, which _fold makes a constant
     for (_table, _opcode), (_mnemonic, body, _params) in blocks._TEMPLATES.items():
         for read_hooks in (True, False):
@@ -144,3 +165,45 @@ def test_ld_nn_a_at_ffffh_writes_there_and_its_wz(engine):
     state, memory, _ = _run(engine, bytes([0x32, 0xFF, 0xFF, 0x2A, 0xFF, 0xFF]), 0x4000, steps=2, a=0x5A)
     assert memory[0xFFFF] == 0x5A
     assert (state["l"], state["h"], state["wz"]) == (0x5A, 0x00, 0x0000)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_jp_at_fffeh_takes_its_word_across_the_wrap(engine):
+    # JP nn at FFFEH: the low byte at FFFFH, the high byte at 0000H
+    code = bytes([0xC3, 0xFF])
+    bus = FlatBus()
+    bus.memory[0xFFFE:0x10000] = code
+    bus.memory[0x0000] = 0x80
+    cpu = Z80(bus, engine=engine)
+    cpu.set_state({"pc": 0xFFFE})
+    assert cpu.step() == 10
+    assert cpu.get_state()["pc"] == 0x80FF
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize("h, l", [(0xFF, 0xFF), (0x00, 0x00), (0x12, 0xFF), (0x13, 0x00)])
+def test_ld_a_hl_and_jp_hl_at_a_rows_ends(engine, h, l):
+    # WORDS[h][l] at the first and last byte of a row (and of memory)
+    bus = FlatBus()
+    bus.memory[0x4000:0x4002] = bytes([0x7E, 0xE9])                        # LD A,(HL); JP (HL)
+    address = h << 8 | l
+    if address not in (0x4000, 0x4001):
+        bus.memory[address] = 0xA5
+    cpu = Z80(bus, engine=engine)
+    cpu.set_state({"pc": 0x4000, "h": h, "l": l})
+    assert cpu.step() == 7 and cpu.get_state()["a"] == 0xA5
+    assert cpu.step() == 4 and cpu.get_state()["pc"] == address
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize("sp", [0xFFFE, 0x80FF, 0x0000])
+def test_pop_on_the_fast_path_reads_the_byte_above(engine, sp):
+    # POP DE: WORDS[memory[PLUS1[SP]]][memory[SP]] (SP < FFFFH)
+    bus = FlatBus()
+    bus.memory[0x4000] = 0xD1
+    bus.memory[sp], bus.memory[sp + 1] = 0x34, 0x12
+    cpu = Z80(bus, engine=engine)
+    cpu.set_state({"pc": 0x4000, "sp": sp})
+    assert cpu.step() == 10
+    state = cpu.get_state()
+    assert (state["d"], state["e"], state["sp"]) == (0x12, 0x34, (sp + 2) & 0xFFFF)
