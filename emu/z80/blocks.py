@@ -65,7 +65,6 @@ import re
 import textwrap
 import time
 import types
-from array import array
 from dataclasses import dataclass
 
 import numpy
@@ -112,7 +111,7 @@ class BlockOptions:
     entry; before that its code runs instruction by instruction on the
     per-instruction handlers (the closure engine's), which are exact at every
     boundary.  1 compiles every start the first time it is reached (the
-    engine before tiering); at most 65535 (the counters are 16-bit).
+    engine before tiering); at most 65535 (HOT, 0xFFFF, marks a start that is not cold).
     ``known_after``: a start this process has compiled a block for before
     (another CPU's, ``_KNOWN_STARTS``) is tried on this entry instead: if
     the process holds the code object for its bytes now, it is installed;
@@ -176,7 +175,7 @@ class BlockOptions:
         return dataclasses.replace(self, passes=tuple(p for p in self.passes if p not in names))
 
 
-#: The largest BlockOptions.hot_after (the entry counters are 16-bit).
+#: The largest BlockOptions.hot_after (one less than HOT, which marks a start that is not cold).
 MAX_HOT_AFTER = 0xFFFF
 #: heat[start] of a start whose blocks[start] is not cold (compiled, or an
 #: instruction that runs on its handler: BlockCache.compile_block): the cold
@@ -186,14 +185,16 @@ MAX_HOT_AFTER = 0xFFFF
 HOT = 0xFFFF
 
 
-def _no_heat() -> array:
-    """One entry counter per address, all 0 (tiering: BlockOptions.hot_after)."""
-    return array("H", _ZERO_HEAT)
+def _no_heat() -> list:
+    """One entry counter per address, all 0 (tiering: BlockOptions.hot_after).
+    A list, not an array("H"): the cold handlers read and write it on every
+    jump, and a list's item is an int already made (an array makes one per
+    read past 256) with CPython's specialised list subscripts."""
+    return [0] * 0x10000
 
 
 # Kept once for every CPU: a CPU copies from them (memcpy) rather than
 # building its arrays (SingleStepTests make a CPU per instruction).
-_ZERO_HEAT = bytes(0x20000)
 _ONES = memoryview(b"\x01" * 0x10001)
 #: A CPU's code map before its first compile (BlockCache._own), and its write
 #: window's direct arrays then (_window_arrays): shared, read-only.
@@ -1278,7 +1279,7 @@ class BlockCache:
     entries, which compile on the BlockOptions.hot_after-th call)."""
 
     def __init__(self, code_map: bytes, blocks: list, singles: dict, direct: bytes,
-                 direct2: bytes, heat: array, single_heat: dict, window: tuple[int, int],
+                 direct2: bytes, heat: list, single_heat: dict, window: tuple[int, int],
                  read_hooks: bool) -> None:
         # code_map, direct and direct2 start as read-only arrays shared by
         # every CPU (no code, and a window's direct bytes, _window_arrays):
@@ -1367,9 +1368,11 @@ class BlockCache:
         head = self.options.hot_after - self.options.known_after
         if head <= 0 or not any(_KNOWN_STARTS):
             return
-        known = numpy.flatnonzero(numpy.frombuffer(_KNOWN_STARTS, numpy.uint8))
-        numpy.frombuffer(self.heat, numpy.uint16)[known] = head
-        self.early = set(known.tolist())
+        known = numpy.flatnonzero(numpy.frombuffer(_KNOWN_STARTS, numpy.uint8)).tolist()
+        heat = self.heat
+        for start in known:
+            heat[start] = head
+        self.early = set(known)
 
     def _key(self, kind: int, start: int, instrs: list[Instruction], memory) -> tuple:
         """The code cache's key of the block ``instrs`` at ``start``: all it is made from."""
@@ -1619,7 +1622,7 @@ _BLOCK_CORE = '''
         t += base_ops[memory[pc]]()
 
     # ---- tiering (BlockOptions.hot_after): cold code on the handlers
-    heat = array("H")                      # entries of each block start not compiled yet
+    heat = []                              # entries of each block start not compiled yet
                                            # (its 64K counters made at the first run())
     single_heat = {}                       # the same, single-instruction blocks (step())
     cold_ops = []                          # base_ops, counting entries (cold; the first run() makes it)
@@ -1805,7 +1808,6 @@ _block_globals = dict(_handlers._namespace)
 _block_globals.pop("build", None)
 _block_globals["BlockCache"] = BlockCache
 _block_globals["no_heat"] = _no_heat
-_block_globals["array"] = array
 _block_globals["NO_CODE"] = NO_CODE
 _block_globals["window_arrays"] = _window_arrays
 _block_globals["MAX_HOT_AFTER"] = MAX_HOT_AFTER

@@ -134,7 +134,7 @@ def test_a_cpu_that_only_steps_makes_no_arrays_of_its_own():
     assert cache.cells["direct"].cell_contents is cache.direct
     assert cache.cells["direct2"].cell_contents is cache.direct2
     assert (cache.direct, cache.direct2) == blocks._window_arrays(0, 0x10000)
-    assert cache.heat == blocks.array("H") and cache.single_heat == {ORG: 1}
+    assert cache.heat == [] and cache.single_heat == {ORG: 1}
     assert cpu.block_stats()["volatile_bytes"] == 0
 
 

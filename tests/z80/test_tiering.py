@@ -438,7 +438,7 @@ def test_a_stretch_never_weighs_a_start_past_its_next_entry():
 
 def test_a_start_compiled_inside_its_own_stretch_stays_hot():
     # the JP back to 8000 makes it due inside the stretch begun there: the
-    # stretch's weight must not be added to HOT (a 16-bit counter)
+    # stretch's weight must not be added to HOT (the mark of a start not cold)
     cpu = _nop_loop(_weighing(3, 30, 0))
     cpu.run(10 * _NOP_PASS)
     assert _live_starts(cpu) == {ORG} and _cache(cpu).heat[ORG] == blocks.HOT
