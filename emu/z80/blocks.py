@@ -1130,6 +1130,9 @@ _BLOCK_CELLS = frozenset(_handlers._CELLS) | {
     "direct", "direct2", "write_slow",
 }
 
+#: The handlers' lookup tables a block uses too, after its passes (ir.lookup_forms).
+_LOOKUP_TABLES = frozenset(_handlers.WRAP_TABLES) | {"WORDS"}
+
 _code_objects: dict[tuple, types.CodeType] = {}
 #: _KNOWN_STARTS[start]: this process has compiled (or loaded) a block at
 #: ``start``, for some bytes and options (BlockOptions.known_after).  A hint
@@ -1158,7 +1161,8 @@ def _compile_block(start: int, instrs: list[Instruction], loop_allowed: bool, ke
         used = set()
         for statement in body:
             used |= statement.loads | statement.stores
-        code = _ir().compile_function(body, "blk", sorted(_BLOCK_CELLS & used), f"<Z-80 block {start:04X}>")
+        code = _ir().compile_function(body, "blk", sorted(_BLOCK_CELLS & used), f"<Z-80 block {start:04X}>",
+                                      _LOOKUP_TABLES)
         if _stored_blocks[0] < MAX_STORED_BLOCKS:
             _stored_blocks[0] += cache.store("z80-block", disk_key, code)
     if len(_code_objects) >= MAX_CODE_OBJECTS:

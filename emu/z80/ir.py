@@ -513,14 +513,19 @@ def _fresh(statement: Stmt) -> Stmt:
     return new
 
 
-def compile_function(statements: list[Stmt], name_: str, cells: list[str], filename: str):
+def compile_function(statements: list[Stmt], name_: str, cells: list[str], filename: str,
+                     lookups: frozenset = frozenset()):
     """The code object of ``def name_():`` running ``statements``, a closure
     over ``cells`` (made inside a factory that declares them), compiled from
-    the ast (no source text)."""
+    the ast (no source text); with the wraps and words ``lookups`` names
+    as table lookups (lookup_forms)."""
     loc = LOCATION
     no_args = ast.arguments(posonlyargs=[], args=[], vararg=None, kwonlyargs=[], kw_defaults=[],
                             kwarg=None, defaults=[])
-    inner = ([ast.Nonlocal(list(cells), **loc)] if cells else []) + (to_ast(statements) or [ast.Pass(**loc)])
+    body = to_ast(statements)
+    if lookups:
+        body = lookup_forms(body, lookups)
+    inner = ([ast.Nonlocal(list(cells), **loc)] if cells else []) + (body or [ast.Pass(**loc)])
     outer = []
     if cells:
         outer.append(ast.Assign([ast.Name(c, ast.Store(), **loc) for c in cells], ast.Constant(None, **loc), **loc))
@@ -530,6 +535,82 @@ def compile_function(statements: list[Stmt], name_: str, cells: list[str], filen
     module = compile(ast.Module([factory], []), filename, "exec")
     factory_code = next(c for c in module.co_consts if isinstance(c, type(module)))
     return next(c for c in factory_code.co_consts if isinstance(c, type(module)))
+
+
+# Wraps and words as lookups ------------------------------------------------
+#
+# The last step before compile (after every pass, which all read the
+# arithmetic): ``(x + n) & 0xFFFF`` as ``PLUSn[x]`` (``MINUSn`` for x - n)
+# and ``h << 8 | l`` as ``WORDS[h][l]``, the tables of the per-instruction
+# handlers (emu/z80/handlers.py, "wraps and words as lookups"): an item of
+# a tuple is an int made once, the arithmetic makes new ones.  Only where the
+# names hold what the tables are indexed by, at every statement of every
+# block: x one of WORD_NAMES (a 16-bit value: each is stored masked or from
+# two bytes), h and l of BYTE_NAMES (the byte registers, stored masked).  A
+# temporary such as ``v`` (``v = x + y`` may be 1FFFEh) is left alone.
+
+#: Names whose value is 0..FFFFh wherever a block reads them.
+WORD_NAMES = frozenset(("pc", "sp", "wz", "ea", "ix", "iy", "port"))
+#: Names whose value is 0..FFh wherever a block reads them.
+BYTE_NAMES = frozenset(("a", "f", "b", "c", "d", "e", "h", "l"))
+#: Each statement or test node's lookup form, made once (the nodes of a
+#: cached line are shared by every block that uses it); cleared past this.
+MAX_LOOKUP_FORMS = 1 << 15
+_LOOKUP_FORMS: dict = {}
+
+
+def lookup_forms(nodes: list[ast.stmt], tables: frozenset) -> list[ast.stmt]:
+    """``nodes`` with the wraps and words whose tables are in ``tables``
+    (names such as PLUS1, MINUS2, WORDS) as lookups.  A node with nothing
+    to change is returned itself."""
+    if len(_LOOKUP_FORMS) > MAX_LOOKUP_FORMS:
+        _LOOKUP_FORMS.clear()
+    return [_lookup_statement(node, tables) for node in nodes]
+
+
+def _lookup_statement(node: ast.stmt, tables: frozenset) -> ast.stmt:
+    kind = type(node)
+    if kind is ast.If or kind is ast.While:
+        test = _lookup_memo(node.test, tables)
+        body = lookup_forms(node.body, tables)
+        orelse = lookup_forms(node.orelse, tables)
+        if test is node.test and _same_items(body, node.body) and _same_items(orelse, node.orelse):
+            return node
+        return kind(test, body, orelse, **LOCATION)
+    return _lookup_memo(node, tables)
+
+
+def _same_items(a: list, b: list) -> bool:
+    return all(x is y for x, y in zip(a, b))
+
+
+def _lookup_memo(node: ast.AST, tables: frozenset) -> ast.AST:
+    key = (node, tables)
+    new = _LOOKUP_FORMS.get(key)
+    if new is None:
+        new = _LOOKUP_FORMS[key] = rewrite(node, lambda n: _lookup(n, tables))
+    return new
+
+
+def _lookup(node: ast.AST, tables: frozenset):
+    """rewrite()'s replace: the lookup form of a wrap or a word, else None."""
+    if type(node) is not ast.BinOp:
+        return None
+    op, left, right = type(node.op), node.left, node.right
+    if op is ast.BitAnd and type(right) is ast.Constant and right.value == 0xFFFF \
+            and type(left) is ast.BinOp and type(left.left) is ast.Name and left.left.id in WORD_NAMES \
+            and type(left.right) is ast.Constant and type(left.right.value) is int \
+            and type(left.op) in (ast.Add, ast.Sub):
+        table = f"{'PLUS' if type(left.op) is ast.Add else 'MINUS'}{left.right.value}"
+        if table in tables:
+            return ast.Subscript(name(table), name(left.left.id), ast.Load(), **LOCATION)
+    if op is ast.BitOr and "WORDS" in tables and type(left) is ast.BinOp and type(left.op) is ast.LShift \
+            and type(left.left) is ast.Name and left.left.id in BYTE_NAMES \
+            and type(left.right) is ast.Constant and left.right.value == 8 \
+            and type(right) is ast.Name and right.id in BYTE_NAMES:
+        row = ast.Subscript(name("WORDS"), name(left.left.id), ast.Load(), **LOCATION)
+        return ast.Subscript(row, name(right.id), ast.Load(), **LOCATION)
+    return None
 
 
 def unparse(statements: list[Stmt]) -> str:

@@ -207,3 +207,86 @@ def test_pop_on_the_fast_path_reads_the_byte_above(engine, sp):
     assert cpu.step() == 10
     state = cpu.get_state()
     assert (state["d"], state["e"], state["sp"]) == (0x12, 0x34, (sp + 2) & 0xFFFF)
+
+
+# -- the same in a compiled block: ir.lookup_forms, after every pass ----------------------
+
+import ast  # noqa: E402
+import types  # noqa: E402
+
+from emu.z80 import ir  # noqa: E402
+
+TABLES = frozenset(handlers.WRAP_TABLES) | {"WORDS"}
+
+
+def _forms(source: str, tables=TABLES) -> str:
+    return ast.unparse(ast.Module(ir.lookup_forms(ast.parse(source).body, tables), []))
+
+
+@pytest.mark.parametrize("before, after", [
+    ("sp = (sp - 2) & 0xFFFF", "sp = MINUS2[sp]"),
+    ("wz = (ea + 1) & 0xFFFF", "wz = PLUS1[ea]"),
+    ("a = memory[(sp + 1) & 0xFFFF]", "a = memory[PLUS1[sp]]"),
+    ("ea = h << 8 | l", "ea = WORDS[h][l]"),
+    ("write_slow((sp + 1) & 0xFFFF, d << 8 | e)", "write_slow(PLUS1[sp], WORDS[d][e])"),
+    # an If's test and both arms, a loop's body
+    ("if direct2[(sp - 2) & 0xFFFF]:\n    x = b << 8 | c\nelse:\n    pc = (pc + 3) & 0xFFFF",
+     "if direct2[MINUS2[sp]]:\n    x = WORDS[b][c]\nelse:\n    pc = PLUS3[pc]"),
+    ("while True:\n    ix = (ix - 1) & 0xFFFF", "while True:\n    ix = MINUS1[ix]"),
+])
+def test_lookup_forms(before, after):
+    assert _forms(before) == after
+
+
+@pytest.mark.parametrize("source", [
+    "v = (v + 1) & 0xFFFF",          # a temporary: v = x + y may be 1FFFEh
+    "x = (x - 1) & 0xFFFF",
+    "sp = (sp + 5) & 0xFFFF",        # no PLUS5
+    "sp = (sp * 2) & 0xFFFF",
+    "sp = (sp + 1) & 0xFF",
+    "ea = v << 8 | l",               # v is no byte register
+    "ea = h << 4 | l",
+    "ea = h << 8 | 3",
+    "ea = h << 8 & l",
+    "if a:\n    b = 1",
+])
+def test_what_lookup_forms_leaves_alone_is_returned_itself(source):
+    nodes = ast.parse(source).body
+    assert ir.lookup_forms(nodes, TABLES) == nodes
+    assert all(a is b for a, b in zip(ir.lookup_forms(nodes, TABLES), nodes))
+
+
+def test_lookup_forms_only_for_the_tables_it_is_given():
+    for source, tables in (("sp = (sp - 2) & 0xFFFF", {"WORDS"}), ("ea = h << 8 | l", {"MINUS2"})):
+        assert _forms(source, frozenset(tables)) == ast.unparse(ast.parse(source))
+
+
+def test_a_nodes_lookup_form_is_made_once():
+    node = ast.parse("sp = (sp - 2) & 0xFFFF").body[0]
+    first, = ir.lookup_forms([node], TABLES)
+    again, = ir.lookup_forms([node], TABLES)
+    assert first is again and first is not node
+
+
+def test_the_block_compiler_asks_for_every_handler_table():
+    from emu.z80 import blocks
+    assert blocks._LOOKUP_TABLES == frozenset(handlers.WRAP_TABLES) | {"WORDS"}
+
+
+@pytest.mark.parametrize("sp, h, l", [(0x0000, 0xFF, 0xFF), (0x0001, 0x00, 0x00), (0xFFFF, 0x12, 0xFF),
+                                      (0x8000, 0x13, 0x00)])
+def test_a_compiled_function_with_lookups_computes_what_the_arithmetic_does(sp, h, l):
+    source = ("sp = (sp - 2) & 0xFFFF\nwz = (sp + 1) & 0xFFFF\nea = h << 8 | l\n"
+              "if (ea + 1) & 0xFFFF == 0:\n    pc = (pc + 4) & 0xFFFF\n")
+    cells = ["sp", "wz", "ea", "h", "l", "pc"]
+    results = []
+    for tables in (frozenset(), TABLES):
+        code = ir.compile_function(ir.parse(source), "blk", cells, "<test>", tables)
+        names = set(code.co_names) | set(code.co_freevars)
+        assert ("WORDS" in names) == bool(tables)
+        values = {"sp": sp, "wz": 0, "ea": 0, "h": h, "l": l, "pc": 0xFFFE}
+        closure = tuple(types.CellType(values[name]) for name in code.co_freevars)
+        types.FunctionType(code, dict(handlers._namespace), "blk", None, closure)()
+        results.append({name: cell.cell_contents for name, cell in zip(code.co_freevars, closure)})
+    assert results[0] == results[1]
+    assert results[1]["sp"] == (sp - 2) & 0xFFFF and results[1]["ea"] == h << 8 | l
