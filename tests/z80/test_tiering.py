@@ -480,3 +480,22 @@ def test_an_unprefixed_jump_counts_only_past_four_bytes_on(program, target, coun
     cpu, _ = _cpu(program, hot_after=1000)
     assert cpu.run(1000) == "halt"
     assert _cache(cpu).heat[target] == int(counted)
+
+
+@pytest.mark.parametrize("start", [0x0000, 0xFFFF])
+def test_the_first_and_last_address_are_starts_with_counts(start):
+    # JP start / start: JP 8000H ... the counts cover all 65,536 addresses
+    # (heat is a list of that many: an address past its end would raise)
+    bus = _Bus()
+    bus.memory[start] = 0xC3                              # JP 8000H, across the wrap at FFFFH
+    bus.memory[(start + 1) & 0xFFFF] = 0x00
+    bus.memory[(start + 2) & 0xFFFF] = 0x80
+    program = bytes([0x05, 0xCA, 0x0A, 0x80, 0xC3, start & 0xFF, start >> 8])   # DEC B / JP Z,800AH / JP start
+    cpu, _ = _cpu(program + bytes(3) + bytes([0x76]), hot_after=100, bus=bus)
+    cpu.set_state({"b": 4})
+    assert cpu.run(10_000) == "halt"
+    # B 3, 2, 1 after the DEC: JP start three times, and from there JP 8000H
+    # (the run's own first entry of 8000H counts too); B 0: JP Z,800AH
+    heat = _cache(cpu).heat
+    assert (heat[start], heat[ORG], heat[ORG + 10]) == (3, 4, 1)
+    assert len(heat) == 0x10000 and not _live_starts(cpu)

@@ -233,6 +233,9 @@ def _forms(source: str, tables=TABLES) -> str:
     ("if direct2[(sp - 2) & 0xFFFF]:\n    x = b << 8 | c\nelse:\n    pc = (pc + 3) & 0xFFFF",
      "if direct2[MINUS2[sp]]:\n    x = WORDS[b][c]\nelse:\n    pc = PLUS3[pc]"),
     ("while True:\n    ix = (ix - 1) & 0xFFFF", "while True:\n    ix = MINUS1[ix]"),
+    # only one arm changed: the If is rebuilt all the same
+    ("if a:\n    b = 1\nelse:\n    sp = (sp - 2) & 0xFFFF", "if a:\n    b = 1\nelse:\n    sp = MINUS2[sp]"),
+    ("if a:\n    sp = (sp - 2) & 0xFFFF\nelse:\n    b = 1", "if a:\n    sp = MINUS2[sp]\nelse:\n    b = 1"),
 ])
 def test_lookup_forms(before, after):
     assert _forms(before) == after
@@ -290,3 +293,24 @@ def test_a_compiled_function_with_lookups_computes_what_the_arithmetic_does(sp, 
         results.append({name: cell.cell_contents for name, cell in zip(code.co_freevars, closure)})
     assert results[0] == results[1]
     assert results[1]["sp"] == (sp - 2) & 0xFFFF and results[1]["ea"] == h << 8 | l
+
+
+def test_a_nodes_lookup_form_is_kept_per_table_set():
+    node = ast.parse("sp = (sp - 2) & 0xFFFF").body[0]
+    with_tables, = ir.lookup_forms([node], TABLES)
+    without, = ir.lookup_forms([node], frozenset({"WORDS"}))
+    assert ast.unparse(with_tables) == "sp = MINUS2[sp]" and without is node
+
+
+def test_the_lookup_forms_kept_are_bounded(monkeypatch):
+    monkeypatch.setattr(ir, "_LOOKUP_FORMS", {})
+    monkeypatch.setattr(ir, "MAX_LOOKUP_FORMS", 4)
+    nodes = ast.parse("\n".join(f"sp = (sp - 2) & 0xFFFF\nx{k} = {k}" for k in range(3))).body
+    ir.lookup_forms(nodes, TABLES)                   # 6 kept: past the bound now
+    assert len(ir._LOOKUP_FORMS) == 6
+    ir.lookup_forms(nodes[:1], TABLES)               # cleared first, then the one
+    assert len(ir._LOOKUP_FORMS) == 1
+    ir.lookup_forms(nodes[:4], TABLES)               # at the bound (1 <= 4): kept on
+    assert len(ir._LOOKUP_FORMS) == 4
+    ir.lookup_forms(nodes[4:], TABLES)               # 4 is not past 4: kept on
+    assert len(ir._LOOKUP_FORMS) == 6
