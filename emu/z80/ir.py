@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import ast
 import copy
+import weakref
 
 #: The calls that leave the CPU: the bus's hooks and write path, the ports,
 #: the invalidation of compiled code.
@@ -553,18 +554,19 @@ def compile_function(statements: list[Stmt], name_: str, cells: list[str], filen
 WORD_NAMES = frozenset(("pc", "sp", "wz", "ea", "ix", "iy", "port"))
 #: Names whose value is 0..FFh wherever a block reads them.
 BYTE_NAMES = frozenset(("a", "f", "b", "c", "d", "e", "h", "l"))
-#: Each statement or test node's lookup form, made once (the nodes of a
-#: cached line are shared by every block that uses it); cleared past this.
-MAX_LOOKUP_FORMS = 1 << 15
-_LOOKUP_FORMS: dict = {}
+#: Each statement or test node's lookup form and the tables it was made
+#: for, made once per node: the nodes of a cached line are shared by every
+#: block that uses it.  Weak: a node one block's passes built goes, and its
+#: entry with it.  (_SAME stands for "the node itself", which a value may
+#: not hold: it would keep its own key alive.)
+_LOOKUP_FORMS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_SAME = object()
 
 
 def lookup_forms(nodes: list[ast.stmt], tables: frozenset) -> list[ast.stmt]:
     """``nodes`` with the wraps and words whose tables are in ``tables``
     (names such as PLUS1, MINUS2, WORDS) as lookups.  A node with nothing
     to change is returned itself."""
-    if len(_LOOKUP_FORMS) > MAX_LOOKUP_FORMS:
-        _LOOKUP_FORMS.clear()
     return [_lookup_statement(node, tables) for node in nodes]
 
 
@@ -585,11 +587,11 @@ def _same_items(a: list, b: list) -> bool:
 
 
 def _lookup_memo(node: ast.AST, tables: frozenset) -> ast.AST:
-    key = (node, tables)
-    new = _LOOKUP_FORMS.get(key)
-    if new is None:
-        new = _LOOKUP_FORMS[key] = rewrite(node, lambda n: _lookup(n, tables))
-    return new
+    held = _LOOKUP_FORMS.get(node)
+    if held is None or held[0] != tables:
+        new = rewrite(node, lambda n: _lookup(n, tables))
+        held = _LOOKUP_FORMS[node] = (tables, _SAME if new is node else new)
+    return node if held[1] is _SAME else held[1]
 
 
 def _lookup(node: ast.AST, tables: frozenset):

@@ -302,15 +302,13 @@ def test_a_nodes_lookup_form_is_kept_per_table_set():
     assert ast.unparse(with_tables) == "sp = MINUS2[sp]" and without is node
 
 
-def test_the_lookup_forms_kept_are_bounded(monkeypatch):
-    monkeypatch.setattr(ir, "_LOOKUP_FORMS", {})
-    monkeypatch.setattr(ir, "MAX_LOOKUP_FORMS", 4)
-    nodes = ast.parse("\n".join(f"sp = (sp - 2) & 0xFFFF\nx{k} = {k}" for k in range(3))).body
-    ir.lookup_forms(nodes, TABLES)                   # 6 kept: past the bound now
-    assert len(ir._LOOKUP_FORMS) == 6
-    ir.lookup_forms(nodes[:1], TABLES)               # cleared first, then the one
-    assert len(ir._LOOKUP_FORMS) == 1
-    ir.lookup_forms(nodes[:4], TABLES)               # at the bound (1 <= 4): kept on
-    assert len(ir._LOOKUP_FORMS) == 4
-    ir.lookup_forms(nodes[4:], TABLES)               # 4 is not past 4: kept on
-    assert len(ir._LOOKUP_FORMS) == 6
+def test_a_lookup_form_lives_as_long_as_its_node():
+    import gc
+    node = ast.parse("sp = (sp - 2) & 0xFFFF").body[0]
+    same = ast.parse("b = 1").body[0]
+    ir.lookup_forms([node, same], TABLES)
+    assert ir._LOOKUP_FORMS[node][0] == TABLES and ir._LOOKUP_FORMS[same] == (TABLES, ir._SAME)
+    held = len(ir._LOOKUP_FORMS)
+    del node, same                    # (the unchanged one must not keep itself alive)
+    gc.collect()
+    assert len(ir._LOOKUP_FORMS) == held - 2
