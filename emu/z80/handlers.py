@@ -91,8 +91,9 @@ _TABLES = ("base", "cb", "ed", "ix", "iy", "ixcb", "iycb")
 
 
 def _expand(body: str, lookups: bool = True) -> str:
-    """Expand the template macros into plain Python (``lookups``: WRAP as
-    a table lookup, for a per-instruction handler; else as arithmetic).
+    """Expand the template macros into plain Python (``lookups``: WRAP and
+    WORD, an operand word and a popped one as table lookups, for a
+    per-instruction handler; else as the arithmetic).
 
     Line macros (must stand alone on a line):
       WRITE(addr, value)  memory write honouring bus.write_floor/write_ceiling (addr: a name)
@@ -186,10 +187,11 @@ def _expand(body: str, lookups: bool = True) -> str:
 # engine's cold tier) run it as PLUSn[x], an item of a tuple of the 65,536
 # words rotated by n: the item is an int made once, where (x + n) & 0xFFFF
 # makes two new ones (CPython keeps only -5..256).  Every instruction moves
-# PC so: on ZEXDOC's first 2 M T-states the closure engine takes 18% less
-# time (docs/z80-core.md, "Wraps as lookups").  The block compiler keeps the
-# arithmetic (expand_checked(lookups=False)): with PC a literal there it
-# folds to a constant.
+# PC so: on ZEXDOC's first 2 M T-states the closure engine runs 1.26x as
+# fast (docs/z80-core.md, "Wraps and words as lookups").  A block's
+# instructions keep the arithmetic (blocks.expand_checked(lookups=False)):
+# with PC a literal there it folds to a constant, and the passes read it;
+# ir.lookup_forms turns what is left into these lookups after them.
 _WORDS = tuple(range(0x10000))
 WRAP_TABLES: dict[str, tuple] = {
     **{f"PLUS{n}": _WORDS[n:] + _WORDS[:n] for n in (1, 2, 3, 4)},
