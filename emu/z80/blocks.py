@@ -72,7 +72,9 @@ import numpy
 from emu.common import cache
 from emu.z80 import effects as _effects
 from emu.z80 import handlers as _handlers
-from emu.z80 import isa, sources
+from emu.z80 import isa
+from emu.z80 import lookups as _lookups
+from emu.z80 import sources
 
 #: The passes a block's code goes through, in the order they run (each can
 #: be switched off in BlockOptions.passes):
@@ -326,7 +328,7 @@ def expand_checked(body: str, read_hooks: bool = True, lookups: bool = True) -> 
             # so SP = FFFFH (a wrap) takes the slow path
             out += [f"{indent}sp = WRAP(sp - 2)",
                     f"{indent}if direct2[sp]:",
-                    f"{indent}    {'memory[PLUS1[sp]]' if lookups else 'memory[sp + 1]'} = {high}",
+                    f"{indent}    {'memory[WRAP(sp + 1)]' if lookups else 'memory[sp + 1]'} = {high}",
                     f"{indent}    memory[sp] = {low}",
                     f"{indent}else:",
                     f"{indent}    write_slow(WRAP(sp + 1), {high})",
@@ -1131,7 +1133,7 @@ _BLOCK_CELLS = frozenset(_handlers._CELLS) | {
 }
 
 #: The handlers' lookup tables a block uses too, after its passes (ir.lookup_forms).
-_LOOKUP_TABLES = frozenset(_handlers.WRAP_TABLES) | {"WORDS"}
+_LOOKUP_TABLES = frozenset(_lookups.TABLES)
 
 _code_objects: dict[tuple, types.CodeType] = {}
 #: _KNOWN_STARTS[start]: this process has compiled (or loaded) a block at

@@ -72,7 +72,9 @@ from typing import Callable
 
 from emu.z80 import core as _core
 from emu.z80 import flags as _flags
-from emu.z80 import isa, sources
+from emu.z80 import isa
+from emu.z80 import lookups as _lookups
+from emu.z80 import sources
 from emu.z80.bus import Bus
 
 # ---------------------------------------------------------------------------
@@ -106,13 +108,13 @@ def _expand(body: str, lookups: bool = True) -> str:
       ARG(n)        the byte at PC+n (operand fetch, never hooked)
       ARG16(n)      the little-endian word at PC+n
       DISP(n)       the signed displacement byte at PC+n
-      WRAP(x + n)   x + n (or x - n) mod 10000h, x a name (WRAP_TABLES)
-      WORD(hi, lo)  hi << 8 | lo, two names of bytes (WORDS)
+      WRAP(x + n)   x + n (or x - n) mod 10000h, x a name (lookups.WRAP_TABLES)
+      WORD(hi, lo)  hi << 8 | lo, two names of bytes (lookups.WORDS)
       NEXT(n)       statement: PC += n
       FLAGS_WRITTEN statement: this instruction wrote F (the Q latch)
     """
     out = []
-    above_sp = "memory[PLUS1[sp]]" if lookups else "memory[sp + 1]"    # (SP < FFFFh there)
+    above_sp = "memory[WRAP(sp + 1)]" if lookups else "memory[sp + 1]"    # (SP < FFFFh there)
     for line in body.strip("\n").split("\n"):
         indent = line[: len(line) - len(line.lstrip())]
         stripped = line.strip()
@@ -147,7 +149,7 @@ def _expand(body: str, lookups: bool = True) -> str:
             # fast path: neither byte in the hooked range, no wrap at FFFFh
             out.append(f"{indent}if sp < 0xFFFF and (sp >= hook_hi or sp + 1 < hook_lo):")
             if m and lookups:
-                out.append(f"{indent}    {m.group(1)} = WORDS[memory[PLUS1[sp]]][memory[sp]]")
+                out.append(f"{indent}    {m.group(1)} = WORD({above_sp}, memory[sp])")
             elif m:
                 out.append(f"{indent}    {m.group(1)} = memory[sp] | memory[sp + 1] << 8")
             else:
@@ -166,7 +168,7 @@ def _expand(body: str, lookups: bool = True) -> str:
     text = "\n".join(out)
     text = re.sub(r"READ\((\w+)\)", r"(bus_read(\1) if \1 < hook_hi and \1 >= hook_lo else memory[\1])", text)
     text = re.sub(r"ARG16\((\d+)\)",
-                  (lambda m: f"WORDS[memory[WRAP(pc + {int(m[1]) + 1})]][memory[WRAP(pc + {m[1]})]]") if lookups else
+                  (lambda m: f"WORD(memory[WRAP(pc + {int(m[1]) + 1})], memory[WRAP(pc + {m[1]})])") if lookups else
                   (lambda m: f"(memory[WRAP(pc + {m[1]})] | memory[WRAP(pc + {int(m[1]) + 1})] << 8)"),
                   text)
     text = re.sub(r"ARG\((\d+)\)", r"memory[WRAP(pc + \1)]", text)
@@ -176,40 +178,27 @@ def _expand(body: str, lookups: bool = True) -> str:
     text = _WRAP.sub(_wrap_lookup if lookups else r"(\1 \2 \3) & 0xFFFF", text)
     if "WRAP(" in text:
         raise AssertionError(f"a WRAP that is not WRAP(name + n) or WRAP(name - n): {text!r}")
-    text = _WORD.sub(r"WORDS[\1][\2]" if lookups else r"(\1 << 8 | \2)", text)
+    text = _WORD.sub(rf"{_lookups.WORDS_NAME}[\1][\2]" if lookups else r"(\1 << 8 | \2)", text)
     if "WORD(" in text:
         raise AssertionError(f"a WORD that is not WORD(high, low) of two names: {text!r}")
     return text
 
 
-# 16-bit wraps (the WRAP macro) as lookups.  WRAP(x + n) is x + n mod
-# 10000h.  The per-instruction handlers (the closure engine, and the block
-# engine's cold tier) run it as PLUSn[x], an item of a tuple of the 65,536
-# words rotated by n: the item is an int made once, where (x + n) & 0xFFFF
-# makes two new ones (CPython keeps only -5..256).  Every instruction moves
-# PC so: on ZEXDOC's first 2 M T-states the closure engine runs 1.26x as
-# fast (docs/z80-core.md, "Wraps and words as lookups").  A block's
-# instructions keep the arithmetic (blocks.expand_checked(lookups=False)):
-# with PC a literal there it folds to a constant, and the passes read it;
-# ir.lookup_forms turns what is left into these lookups after them.
-_WORDS = tuple(range(0x10000))
-WRAP_TABLES: dict[str, tuple] = {
-    **{f"PLUS{n}": _WORDS[n:] + _WORDS[:n] for n in (1, 2, 3, 4)},
-    **{f"MINUS{n}": _WORDS[-n:] + _WORDS[:-n] for n in (1, 2)},
-}
+# The WRAP and WORD macros' lookups (emu/z80/lookups.py: the tables, their
+# names, why): the per-instruction handlers (the closure engine, and the
+# block engine's cold tier) run them.  A block's instructions keep the
+# arithmetic (blocks.expand_checked(lookups=False)): with PC a literal
+# there it folds to a constant, and the passes read it; ir.lookup_forms
+# turns what is left into these lookups after them.
 _WRAP = re.compile(r"WRAP\((\w+) ([+-]) (\d+)\)")
-# WORD(high, low), two bytes as a word: WORDS[high][low] (a row of 256 of
-# those ints per high byte), not high << 8 | low, which makes new ints as
-# WRAP's arithmetic does.  The same for an operand word (ARG16) and a
-# popped one.
-WORDS: tuple = tuple(_WORDS[high << 8:(high + 1) << 8] for high in range(256))
-_WORD = re.compile(r"WORD\((\w+), (\w+)\)")
+# WORD(high, low): two names, or an operand or stack byte (memory[...])
+_WORD = re.compile(r"WORD\(([\w\[\]]+), ([\w\[\]]+)\)")
 
 
 def _wrap_lookup(m: re.Match) -> str:
-    table = f"{'PLUS' if m[2] == '+' else 'MINUS'}{m[3]}"
-    if table not in WRAP_TABLES:
-        raise AssertionError(f"no wrap table for {m[0]}: add {table} to WRAP_TABLES")
+    table = _lookups.wrap_name(m[2], int(m[3]))
+    if table not in _lookups.WRAP_TABLES:
+        raise AssertionError(f"no wrap table for {m[0]}: add {table} to lookups.WRAP_TABLES")
     return f"{table}[{m[1]}]"
 
 
@@ -1120,7 +1109,7 @@ _namespace: dict = {
     "ADD_FLAGS": _flags.ADD_FLAGS, "SUB_FLAGS": _flags.SUB_FLAGS, "CP_FLAGS": _flags.CP_FLAGS,
     "INC_FLAGS": _flags.INC_FLAGS, "DEC_FLAGS": _flags.DEC_FLAGS,
     "RLC_A": _flags.RLC_A, "RRC_A": _flags.RRC_A,
-    **WRAP_TABLES, "WORDS": WORDS,
+    **_lookups.TABLES,
 }
 exec(_PRODUCT["code"], _namespace)
 _build: Callable = _namespace["build"]

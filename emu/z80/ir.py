@@ -29,6 +29,8 @@ import ast
 import copy
 import weakref
 
+from emu.z80 import lookups as _lookups
+
 #: The calls that leave the CPU: the bus's hooks and write path, the ports,
 #: the invalidation of compiled code.
 CALLOUTS = frozenset(("bus_read", "bus_write", "io_read", "io_write", "invalidate", "write_slow"))
@@ -543,8 +545,8 @@ def compile_function(statements: list[Stmt], name_: str, cells: list[str], filen
 # The last step before compile (after every pass, which all read the
 # arithmetic): ``(x + n) & 0xFFFF`` as ``PLUSn[x]`` (``MINUSn`` for x - n)
 # and ``h << 8 | l`` as ``WORDS[h][l]``, the tables of the per-instruction
-# handlers (emu/z80/handlers.py, "wraps and words as lookups"): an item of
-# a tuple is an int made once, the arithmetic makes new ones.  Only where the
+# handlers (emu/z80/lookups.py): an item of a tuple is an int made once,
+# the arithmetic makes new ones.  Only where the
 # names hold what the tables are indexed by, at every statement of every
 # block: x one of WORD_NAMES (a 16-bit value: each is stored masked or from
 # two bytes), h and l of BYTE_NAMES (the byte registers, stored masked).  A
@@ -603,14 +605,14 @@ def _lookup(node: ast.AST, tables: frozenset):
             and type(left) is ast.BinOp and type(left.left) is ast.Name and left.left.id in WORD_NAMES \
             and type(left.right) is ast.Constant and type(left.right.value) is int \
             and type(left.op) in (ast.Add, ast.Sub):
-        table = f"{'PLUS' if type(left.op) is ast.Add else 'MINUS'}{left.right.value}"
+        table = _lookups.wrap_name("+" if type(left.op) is ast.Add else "-", left.right.value)
         if table in tables:
             return ast.Subscript(name(table), name(left.left.id), ast.Load(), **LOCATION)
-    if op is ast.BitOr and "WORDS" in tables and type(left) is ast.BinOp and type(left.op) is ast.LShift \
+    if op is ast.BitOr and _lookups.WORDS_NAME in tables and type(left) is ast.BinOp and type(left.op) is ast.LShift \
             and type(left.left) is ast.Name and left.left.id in BYTE_NAMES \
             and type(left.right) is ast.Constant and left.right.value == 8 \
             and type(right) is ast.Name and right.id in BYTE_NAMES:
-        row = ast.Subscript(name("WORDS"), name(left.left.id), ast.Load(), **LOCATION)
+        row = ast.Subscript(name(_lookups.WORDS_NAME), name(left.left.id), ast.Load(), **LOCATION)
         return ast.Subscript(row, name(right.id), ast.Load(), **LOCATION)
     return None
 

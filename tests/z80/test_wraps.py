@@ -1,4 +1,4 @@
-"""16-bit wraps and words as lookups (emu/z80/handlers.py, the WRAP and
+"""16-bit wraps and words as lookups (emu/z80/lookups.py; the WRAP and
 WORD macros).
 
 WRAP(x + n) in a template is x + n mod 10000h, WORD(hi, lo) is hi << 8 |
@@ -18,28 +18,28 @@ import re
 
 import pytest
 
-from emu.z80 import blocks, handlers
+from emu.z80 import blocks, handlers, lookups
 from emu.z80.bus import FlatBus
 from emu.z80.cpu import ENGINES, Z80
 
 
-@pytest.mark.parametrize("name", sorted(handlers.WRAP_TABLES))
+@pytest.mark.parametrize("name", sorted(lookups.WRAP_TABLES))
 def test_each_table_is_the_arithmetic_at_every_word(name):
     n = int(name[-1])
     sign = 1 if name.startswith("PLUS") else -1
-    table = handlers.WRAP_TABLES[name]
+    table = lookups.WRAP_TABLES[name]
     assert len(table) == 0x10000
     assert all(table[x] == (x + sign * n) & 0xFFFF for x in range(0x10000))
 
 
 def test_words_is_every_word_by_its_bytes():
-    assert len(handlers.WORDS) == 256
-    assert all(len(row) == 256 for row in handlers.WORDS)
-    assert all(handlers.WORDS[x >> 8][x & 0xFF] == x for x in range(0x10000))
+    assert len(lookups.WORDS) == 256
+    assert all(len(row) == 256 for row in lookups.WORDS)
+    assert all(lookups.WORDS[x >> 8][x & 0xFF] == x for x in range(0x10000))
 
 
 def test_the_tables_are_in_the_cores_namespaces():
-    for name, table in (*handlers.WRAP_TABLES.items(), ("WORDS", handlers.WORDS)):
+    for name, table in (*lookups.WRAP_TABLES.items(), ("WORDS", lookups.WORDS)):
         assert handlers._namespace[name] is table
         assert blocks._block_globals[name] is table
 
@@ -216,7 +216,7 @@ import types  # noqa: E402
 
 from emu.z80 import ir  # noqa: E402
 
-TABLES = frozenset(handlers.WRAP_TABLES) | {"WORDS"}
+TABLES = frozenset(lookups.WRAP_TABLES) | {"WORDS"}
 
 
 def _forms(source: str, tables=TABLES) -> str:
@@ -273,7 +273,7 @@ def test_a_nodes_lookup_form_is_made_once():
 
 def test_the_block_compiler_asks_for_every_handler_table():
     from emu.z80 import blocks
-    assert blocks._LOOKUP_TABLES == frozenset(handlers.WRAP_TABLES) | {"WORDS"}
+    assert blocks._LOOKUP_TABLES == frozenset(lookups.WRAP_TABLES) | {"WORDS"}
 
 
 @pytest.mark.parametrize("sp, h, l", [(0x0000, 0xFF, 0xFF), (0x0001, 0x00, 0x00), (0xFFFF, 0x12, 0xFF),
