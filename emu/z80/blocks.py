@@ -1574,9 +1574,10 @@ class BlockCache:
 # entry of it; if it is due (compiled then: due()) or not cold (HOT), stop
 # = -1 ends the loop at this boundary, as a HALT does.  The prefixes (DD,
 # ED, FD) dispatch to a page and run behind ``counted``, a wrapper with
-# this same count in it (_BLOCK_CORE's "#@ entry count").  Written into the handler, a jump costs no call: ZEXDOC's first
-# 2 M T (nothing compiled) 57.3 ms against 61.3 ms with every opcode
-# wrapped (docs/z80-core.md, "Tiered execution").
+# this same count in it (_BLOCK_CORE's "#@ entry count").  Written into the
+# handler, a jump costs no call: ZEXDOC's first 2 M T (nothing compiled)
+# 57.3 ms against 61.3 ms with every opcode wrapped (docs/z80-core.md,
+# "Tiered execution").
 _ENTRY_COUNT = """\
 to_pc = pc
 if not 0 < to_pc - from_pc < 5:
@@ -1744,8 +1745,6 @@ _TAIL_SLOTS = {
 }
 
 
-
-
 def _counting(code: str) -> str:
     """A control-moving handler's code (expanded) as its cold variant: PC
     kept at its top, _ENTRY_COUNT before each ``return``."""
@@ -1762,28 +1761,20 @@ def _counting(code: str) -> str:
 
 #: The unprefixed opcodes whose cold handler counts entries itself
 #: (_counting); the prefixes among MOVES_CONTROL run behind ``counted``.
-COUNTING_OPCODES = tuple(op for op in range(256) if MOVES_CONTROL[op] and op not in (0xCB, 0xDD, 0xED, 0xFD))
-
-
-def _handler_def(name: str, mnemonic: str, params: str, code: str) -> str:
-    cells = [cell for cell, pattern in _handlers._CELL_RES if pattern.search(code)]
-    lines = [f"    def {name}({params}):", f"        # {mnemonic}"]
-    if cells:
-        lines.append("        nonlocal " + ", ".join(cells))
-    lines.extend("        " + line for line in code.split("\n"))
-    return "\n".join(lines)
+COUNTING_OPCODES = tuple(op for op in range(256) if MOVES_CONTROL[op]
+                         and op not in (isa.PREFIX_CB, isa.PREFIX_IX, isa.PREFIX_ED, isa.PREFIX_IY))
 
 
 def _generate() -> str:
     defs = []
     for (table, opcode), (mnemonic, body, params) in _TEMPLATES.items():
-        defs.append(_handler_def(f"{table}_{opcode:02X}", mnemonic, params, expand_checked(body)))
+        defs.append(_handlers.handler_def(f"{table}_{opcode:02X}", mnemonic, params, expand_checked(body)))
     # the cold handlers are made by the first run() (make_counting_ops): a
     # CPU that only steps (SingleStepTests: a CPU per instruction) makes none
     counting = ["    def make_counting_ops():"]
     for opcode in COUNTING_OPCODES:
         mnemonic, body, params = _TEMPLATES[("base", opcode)]
-        counting.append(textwrap.indent(_handler_def(f"cold_{opcode:02X}", mnemonic + " (cold: counting entries)",
+        counting.append(textwrap.indent(_handlers.handler_def(f"cold_{opcode:02X}", mnemonic + " (cold: counting entries)",
                                                      params, _counting(expand_checked(body))), "    "))
     counting.append("        return {\n" + "".join(
         f"            0x{op:02X}: cold_{op:02X},  # {_TEMPLATES[('base', op)][0]}\n" for op in COUNTING_OPCODES)

@@ -256,6 +256,18 @@ def _timing(table: str, opcode: int, mnemonic: str, body: str) -> str:
     return _TIMING_NAMES.sub(substitute, body)
 
 
+def handler_def(name: str, mnemonic: str, params: str, code: str) -> str:
+    """``def name(params):`` in the core's frame running ``code`` (expanded),
+    commented with its mnemonic, declaring the cells it uses nonlocal: one
+    handler of the closure core, or of the block core (emu/z80/blocks.py)."""
+    cells = [cell for cell, pattern in _CELL_RES if pattern.search(code)]
+    lines = [f"    def {name}({params}):", f"        # {mnemonic}"]
+    if cells:
+        lines.append("        nonlocal " + ", ".join(cells))
+    lines.extend("        " + line for line in code.split("\n"))
+    return "\n".join(lines)
+
+
 class _Source:
     """Collects the generated handlers and the seven dispatch tables."""
 
@@ -269,12 +281,7 @@ class _Source:
             raise AssertionError(f"{table} {opcode:02X} generated twice ({mnemonic})")
         name = f"{table}_{opcode:02X}"
         code = _expand(_timing(table, opcode, mnemonic, body))
-        cells = [cell for cell, pattern in _CELL_RES if pattern.search(code)]
-        lines = [f"    def {name}({params}):", f"        # {mnemonic}"]
-        if cells:
-            lines.append("        nonlocal " + ", ".join(cells))
-        lines.extend("        " + line for line in code.split("\n"))
-        self.defs.append("\n".join(lines))
+        self.defs.append(handler_def(name, mnemonic, params, code))
         self.tables[table][opcode] = (name, mnemonic)
         self.handlers[(table, opcode)] = Handler(table, opcode, name, mnemonic, body, code, params,
                                                  isa.TABLE_ENTRIES[table][opcode])

@@ -299,8 +299,7 @@ def rebuilt(statement: Stmt, bodies: list[list[Stmt]], test: ast.expr | None = N
     ``bodies`` (and an If's test by ``test``, if given): the statement
     itself when every body holds the same statements and the test is the
     same node, so what it knows of itself (loads, stores) is kept."""
-    same = all(len(new) == len(old) and all(x is y for x, y in zip(new, old))
-               for new, old in zip(bodies, statement.bodies()))
+    same = all(_same_items(new, old) for new, old in zip(bodies, statement.bodies()))
     if isinstance(statement, If):
         test = statement.test if test is None else test
         return statement if same and test is statement.test else If(test, *bodies)
@@ -585,7 +584,8 @@ def _lookup_statement(node: ast.stmt, tables: frozenset) -> ast.stmt:
 
 
 def _same_items(a: list, b: list) -> bool:
-    return all(x is y for x, y in zip(a, b))
+    """Whether two lists hold the same objects (statements, nodes), in order."""
+    return len(a) == len(b) and all(x is y for x, y in zip(a, b))
 
 
 def _lookup_memo(node: ast.AST, tables: frozenset) -> ast.AST:
